@@ -11,7 +11,7 @@ converges spectrally despite the singular slope.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy import integrate
@@ -165,6 +165,7 @@ def _young_laplace_rhs(bond: float):
     return rhs
 
 
+@lru_cache(maxsize=64)
 def _solve_young_laplace(bond: float, theta: float):
     """Continuation in Bo from the spherical cap (Bo = 0) to ``bond``."""
     if not (0.0 <= theta < 0.5 * np.pi):
@@ -202,3 +203,28 @@ def planar_wall_rise(bond: float, contact_angle_deg: float = 0.0) -> float:
     return float(np.sqrt(2.0 * (1.0 - np.sin(np.radians(contact_angle_deg))) / bond))
 
 
+
+
+SURFACE_KINDS = ("flat", "paper", "young-laplace")
+
+
+def build_surface(
+    kind: str, bond: float, contact_angle_deg: float = 0.0, beta: float | None = None
+) -> StaticSurface:
+    """Static surface of the named kind for Bond number ``bond`` (math.inf without tension).
+
+    ``paper`` takes ``beta`` when given, otherwise the Young–Laplace wall rise for (Bo, theta_c).
+    """
+    if kind == "flat":
+        return FlatSurface()
+    needs_tension = kind == "young-laplace" or beta is None
+    if needs_tension and not np.isfinite(bond):
+        raise YoungLaplaceError(
+            f"meniscus '{kind}' needs surface_tension > 0 (the Bond number is infinite); "
+            'use meniscus = "flat"'
+        )
+    if kind == "paper":
+        return PaperSurface(fit_paper_beta(bond, contact_angle_deg) if beta is None else float(beta))
+    if kind == "young-laplace":
+        return YoungLaplaceSurface(float(bond), float(contact_angle_deg))
+    raise YoungLaplaceError(f"unknown meniscus '{kind}'; allowed: {', '.join(SURFACE_KINDS)}")

@@ -1,0 +1,37 @@
+"""Files written whole or not at all: write to a temporary file beside the target, then rename."""
+from __future__ import annotations
+
+import json
+import os
+import pathlib
+import tempfile
+from typing import Any, Callable
+
+
+def _atomic(path: str | os.PathLike, write: Callable[[str], None]) -> pathlib.Path:
+    target = pathlib.Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return target
+
+
+def write_text(path: str | os.PathLike, text: str) -> pathlib.Path:
+    """Write ``text`` to ``path`` atomically."""
+    return _atomic(path, lambda tmp: pathlib.Path(tmp).write_text(text))
+
+
+def write_json(path: str | os.PathLike, data: Any) -> pathlib.Path:
+    """Write ``data`` as indented JSON atomically."""
+    return write_text(path, json.dumps(data, indent=2) + "\n")
+
+
+def save_figure(path: str | os.PathLike, fig) -> pathlib.Path:
+    """Save a matplotlib figure as PNG atomically."""
+    return _atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight"))

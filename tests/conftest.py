@@ -1,0 +1,34 @@
+"""Shared factories for tests: the paper's liquid and environment, tanks of any surface."""
+from __future__ import annotations
+
+import pathlib
+
+import pytest
+
+from slosh_ocp.meniscus import FlatSurface, StaticSurface
+from slosh_ocp.tank import TankModel
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+MODELS = REPO / "models"
+
+#: The paper's example (section 2): propellant and apparent gravity.
+RHO = 860.0  # kg/m^3
+SIGMA = 3.39e-2  # N/m
+G = 9.8e-2  # m/s^2
+
+
+def make_tank(
+    radius: float = 0.6,
+    depth: float = 0.694,
+    modes: int = 4,
+    surface: StaticSurface | None = None,
+    sigma: float = SIGMA,
+    g: float = G,
+) -> TankModel:
+    """A tank of the paper's liquid; flat surface unless one is given."""
+    return TankModel("t", radius, depth, RHO, sigma, g, surface or FlatSurface(), modes)
+
+
+@pytest.fixture
+def models_dir() -> pathlib.Path:
+    return MODELS
