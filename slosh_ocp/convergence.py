@@ -12,7 +12,12 @@ def richardson(sizes: list[int], values: list[float]) -> tuple[float, float]:
     if w2 == w3 or w1 == w2:
         return w3, math.inf
     ratio = (w1 - w2) / (w2 - w3)
-    f = lambda p: (n1**-p - n2**-p) / (n2**-p - n3**-p) - ratio
-    p = brentq(f, 0.05, 30.0) if f(0.05) * f(30.0) < 0 else math.nan
+
+    def mismatch(p: float) -> float:
+        return (n1**-p - n2**-p) / (n2**-p - n3**-p) - ratio
+
+    if mismatch(0.05) * mismatch(30.0) >= 0:
+        raise ValueError(f"values {values} at N = {sizes} do not converge like N^-p, 0.05 < p < 30")
+    p = brentq(mismatch, 0.05, 30.0)
     a = (w2 - w3) / (n2**-p - n3**-p)
     return w3 - a * n3**-p, p

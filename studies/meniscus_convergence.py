@@ -87,6 +87,8 @@ def _plot(path, rows) -> None:
         for ax, col in zip(axes, (6, 7)):
             ax.loglog([r[3] for r in sel], [max(r[col], 1e-16) for r in sel], "o-", ms=3, label=label)
     for ax, title in zip(axes, ("first lateral mode (m = 1)", "first axisymmetric mode (m = 0)")):
+        ax.set_xticks([2, 4, 8, 16], labels=["2", "4", "8", "16"])
+        ax.minorticks_off()
         ax.set_xlabel("radial terms N (-)")
         ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)

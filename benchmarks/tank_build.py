@@ -1,0 +1,49 @@
+"""Time to build one tank's modal data (both families) for N = 4, 8, 16, 32.
+
+Prints a table: the paper's tank (R = 0.6 m, h = 0.694 m) on a flat, a paper (beta = 0.05) and a
+Young–Laplace (Bo = 895) meniscus. The Young–Laplace solve is timed apart (it is cached per
+(Bo, theta_c) and shared by tanks of the same liquid and radius). Target: below 0.2 s at N = 16.
+
+    python benchmarks/tank_build.py [--repeat 5]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+
+from slosh_ocp.meniscus import FlatSurface, PaperSurface, YoungLaplaceSurface, _solve_young_laplace
+from slosh_ocp.tank import TankModel
+
+RADIUS, DEPTH, RHO, SIGMA, G = 0.6, 0.694, 860.0, 0.0339, 0.098
+BOND = RHO * G * RADIUS**2 / SIGMA
+
+
+def build_seconds(surface, n: int, repeat: int) -> float:
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        tank = TankModel("t", RADIUS, DEPTH, RHO, SIGMA, G, surface, n)
+        tank.lateral, tank.axisymmetric, tank.slosh_masses_kg, tank.liquid_mass_kg
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5, help="best of this many builds")
+    args = ap.parse_args()
+    start = time.perf_counter()
+    _solve_young_laplace.cache_clear()
+    yl = YoungLaplaceSurface(BOND)
+    yl.wall_rise
+    yl_seconds = time.perf_counter() - start
+    surfaces = {"flat": FlatSurface(), "paper 0.05": PaperSurface(0.05), "young-laplace": yl}
+    print(f"Young–Laplace meniscus solve (Bo = {BOND:.0f}, once per liquid/radius): {yl_seconds * 1e3:.1f} ms")
+    print(f"{'N':>4}" + "".join(f"{name:>16}" for name in surfaces) + "   (ms, best of %d)" % args.repeat)
+    for n in (4, 8, 16, 32):
+        times = [build_seconds(s, n, args.repeat) * 1e3 for s in surfaces.values()]
+        print(f"{n:>4}" + "".join(f"{t:>16.1f}" for t in times))
+
+
+if __name__ == "__main__":
+    main()
