@@ -140,3 +140,16 @@ def test_frequencies_real_for_young_laplace(bond):
     sigma = RHO * G * RADIUS**2 / bond
     n = representable_modes(surface, 1.0)
     _assert_conservative(make_tank(depth=RADIUS, modes=n, surface=surface, sigma=sigma))
+
+
+@pytest.mark.parametrize("surface", [PaperSurface(0.2), YoungLaplaceSurface(50.0)], ids=["paper", "young-laplace"])
+def test_quadrature_resolves_the_singular_wall(surface, monkeypatch):
+    """Doubling the surface quadrature nodes leaves the frequencies unchanged to 1e-11."""
+    import slosh_ocp.tank as tank_module
+
+    sigma = RHO * G * RADIUS**2 / 50.0
+    base = make_tank(modes=8, surface=surface, sigma=sigma)
+    monkeypatch.setattr(tank_module, "quadrature_nodes", lambda n: 2 * max(400, 30 * n))
+    fine = make_tank(modes=8, surface=surface, sigma=sigma)
+    for m in (0, 1):
+        assert np.allclose(family(fine, m).omega, family(base, m).omega, rtol=1e-11, atol=0)
