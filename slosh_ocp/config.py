@@ -9,11 +9,12 @@ from __future__ import annotations
 import math
 import os
 import sys
-import warnings
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
+
+from .meniscus import SURFACE_KINDS as MENISCUS_KINDS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -43,7 +44,6 @@ class _Missing:
 MISSING: Any = _Missing()
 """The ``value`` of a :class:`ConfigError` raised for a required field that is absent."""
 
-MENISCUS_KINDS = ("flat", "paper", "young-laplace")
 MAX_MODES = 40
 
 _ROOT_KEYS = ("spacecraft", "environment", "model", "liquids", "tanks")
@@ -135,30 +135,42 @@ class SpacecraftConfig:
         liquid = self.liquid_of(tank)
         if liquid.surface_tension_n_m == 0.0:
             return math.inf
-        return liquid.density_kg_m3 * self.g_m_s2 * tank.radius_m * tank.radius_m / liquid.surface_tension_n_m
+        rho_g_r2 = liquid.density_kg_m3 * self.g_m_s2 * tank.radius_m * tank.radius_m  # inf, not OverflowError
+        return rho_g_r2 / liquid.surface_tension_n_m
 
 
 def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _positive(x: float) -> bool:
+    return x > 0
+
+
+def _non_negative(x: float) -> bool:
+    return x >= 0
+
+
+def _any_finite(x: float) -> bool:
+    return True
+
+
 class _Table:
-    """A TOML table being read, with its field path, for error reporting."""
+    """A TOML table being read: its data, field path and source, for error reporting."""
 
     def __init__(self, data: Any, path: str, source: str, keys: tuple[str, ...] | None, what: str) -> None:
-        if not isinstance(data, dict):
-            raise ConfigError(source, path, data, f"must be a table ({what})")
-        if keys is not None:
-            for key in data:
-                if key not in keys:
-                    raise ConfigError(
-                        source, f"{path}.{key}", data[key], f"unknown key; allowed keys: {', '.join(keys)}"
-                    )
+        """Check ``data`` is a table whose keys are all in ``keys`` (``None``: any key)."""
         self.data = data
         self.path = path
         self.source = source
+        if not isinstance(data, dict):
+            raise self.error(path or "<document>", data, f"must be a table ({what})")
+        for key in data:
+            if keys is not None and key not in keys:
+                raise self.error(self.field(key), data[key], f"unknown key; allowed keys: {', '.join(keys)}")
 
     def field(self, key: str) -> str:
+        """Field path of ``key`` in this table."""
         return f"{self.path}.{key}" if self.path else key
 
     def error(self, field: str, value: Any, allowed: str) -> ConfigError:
@@ -171,7 +183,9 @@ class _Table:
         return self.data[key]
 
     def table(self, key: str, keys: tuple[str, ...] | None, what: str) -> _Table:
-        return _Table(self.required(key, f"a [{self.field(key)}] table ({what})"), self.field(key), self.source, keys, what)
+        """The required sub-table at ``key`` (``what`` describes its contents)."""
+        value = self.required(key, f"a [{self.field(key)}] table ({what})")
+        return _Table(value, self.field(key), self.source, keys, what)
 
     def check_number(self, value: Any, field: str, desc: str, ok: Callable[[float], bool]) -> float:
         """``value`` as a float; it must be a finite number (bool excluded) satisfying ``ok``."""
@@ -179,7 +193,7 @@ class _Table:
             raise self.error(field, value, f"must be {desc}, not {type(value).__name__}")
         try:
             number = float(value)
-        except OverflowError:
+        except OverflowError:  # an int beyond the float range
             number = math.inf
         if not (math.isfinite(number) and ok(number)):
             raise self.error(field, value, f"must be {desc}")
@@ -191,7 +205,9 @@ class _Table:
             return default
         return self.check_number(self.required(key, desc), self.field(key), desc, ok)
 
-    def string(self, key: str, desc: str, choices: tuple[str, ...] | None = None, default: Any = MISSING) -> str:
+    def string(
+        self, key: str, desc: str, choices: tuple[str, ...] | None = None, default: Any = MISSING
+    ) -> str:
         """A non-blank string at ``key``, one of ``choices`` if given; ``default`` when absent."""
         if key not in self.data and default is not MISSING:
             return default
@@ -208,30 +224,35 @@ def _quoted(names: Any) -> str:
 
 
 def _inertia(sc: _Table) -> Matrix3:
-    """``spacecraft.inertia``: 3 principal moments (diagonal) or a symmetric positive definite 3x3 table."""
+    """``spacecraft.inertia``: 3 principal moments (a diagonal) or a symmetric positive definite 3x3."""
     desc = "3 principal moments [Jxx, Jyy, Jzz] > 0 or a symmetric positive definite 3x3 table (kg m^2)"
     value = sc.required("inertia", desc)
     field = sc.field("inertia")
     if not isinstance(value, list) or len(value) != 3:
         raise sc.error(field, value, f"must be {desc}")
-    if all(isinstance(row, list) for row in value):
-        if any(len(row) != 3 for row in value):
-            raise sc.error(field, value, f"must be {desc}")
-        m = [
-            [sc.check_number(x, f"{field}[{i}][{j}]", "a finite number (kg m^2)", lambda x: True) for j, x in enumerate(row)]
-            for i, row in enumerate(value)
+    if not all(isinstance(row, list) for row in value):
+        d = [
+            sc.check_number(x, f"{field}[{i}]", "a finite number > 0 (kg m^2)", _positive)
+            for i, x in enumerate(value)
         ]
-    else:
-        diagonal = [sc.check_number(x, f"{field}[{i}]", "a finite number > 0 (kg m^2)", lambda x: x > 0) for i, x in enumerate(value)]
-        m = [[diagonal[i] if i == j else 0.0 for j in range(3)] for i in range(3)]
-    scaled = np.array(m) / max(abs(x) for row in m for x in row)
+        return ((d[0], 0.0, 0.0), (0.0, d[1], 0.0), (0.0, 0.0, d[2]))
+    if any(len(row) != 3 for row in value):
+        raise sc.error(field, value, f"must be {desc}")
+    m = [
+        [sc.check_number(x, f"{field}[{i}][{j}]", "a finite number (kg m^2)", _any_finite) for j, x in enumerate(r)]
+        for i, r in enumerate(value)
+    ]
+    scale = max(abs(x) for row in m for x in row)
+    scaled = np.array(m) / (scale if scale > 0 else 1.0)
     for i, j in ((0, 1), (0, 2), (1, 2)):
         if abs(scaled[i, j] - scaled[j, i]) > 1e-9:
-            raise sc.error(field, value, f"must be symmetric: [{i}][{j}] = {m[i][j]!r} but [{j}][{i}] = {m[j][i]!r} (kg m^2)")
-    eigenvalues = np.linalg.eigvalsh(scaled)
-    if eigenvalues[0] <= 1e-12:
+            raise sc.error(
+                field, value, f"must be symmetric, but [{i}][{j}] = {m[i][j]!r} and [{j}][{i}] = {m[j][i]!r}"
+            )
+    if np.linalg.eigvalsh(scaled)[0] <= 1e-12:
         raise sc.error(field, value, f"must be {desc}; this matrix is not positive definite")
-    return tuple(tuple(m[min(i, j)][max(i, j)] for j in range(3)) for i in range(3))  # type: ignore[return-value]
+    upper = [tuple(m[min(i, j)][max(i, j)] for j in range(3)) for i in range(3)]
+    return (upper[0], upper[1], upper[2])  # type: ignore[return-value]
 
 
 def _liquids(root: _Table) -> dict[str, Liquid]:
@@ -243,8 +264,8 @@ def _liquids(root: _Table) -> dict[str, Liquid]:
         t = _Table(data, f"liquids.{name}", root.source, _LIQUID_KEYS, "density and surface_tension")
         liquids[name] = Liquid(
             name=name,
-            density_kg_m3=t.number("density", "a finite number > 0 (kg/m^3)", lambda x: x > 0),
-            surface_tension_n_m=t.number("surface_tension", "a finite number >= 0 (N/m)", lambda x: x >= 0),
+            density_kg_m3=t.number("density", "a finite number > 0 (kg/m^3)", _positive),
+            surface_tension_n_m=t.number("surface_tension", "a finite number >= 0 (N/m)", _non_negative),
         )
     return liquids
 
@@ -252,32 +273,29 @@ def _liquids(root: _Table) -> dict[str, Liquid]:
 def _position(t: _Table) -> tuple[float, float, float]:
     desc = "3 finite numbers [x, y, z] (m, static surface centre in body axes)"
     value = t.required("position", desc)
+    field = t.field("position")
     if not isinstance(value, list) or len(value) != 3:
-        raise t.error(t.field("position"), value, f"must be {desc}")
-    x, y, z = (t.check_number(v, f"{t.field('position')}[{i}]", "a finite number (m)", lambda v: True) for i, v in enumerate(value))
+        raise t.error(field, value, f"must be {desc}")
+    x, y, z = (t.check_number(v, f"{field}[{i}]", "a finite number (m)", _any_finite) for i, v in enumerate(value))
     return (x, y, z)
 
 
 def _tank(t: _Table, liquids: dict[str, Liquid]) -> TankConfig:
-    liquid = t.string("liquid", f"the name of a [liquids.X] table; known liquids: {_quoted(liquids)}", tuple(liquids))
-    sigma = liquids[liquid].surface_tension_n_m
-    meniscus = t.string(
-        "meniscus", f"one of {_quoted(MENISCUS_KINDS)}", MENISCUS_KINDS, "young-laplace" if sigma > 0 else "flat"
-    )
-    beta = t.number("beta", "a finite number >= 0 (wall rise / radius)", lambda x: x >= 0, None)
+    name = t.string("name", "a non-empty string, unique among tanks")
+    radius = t.number("radius", "a finite number > 0 (m)", _positive)
+    fill_depth = t.number("fill_depth", "a finite number > 0 (m, static surface centre to bottom)", _positive)
+    position = _position(t)
+    liquid_desc = f"the name of a [liquids.X] table; known liquids: {_quoted(liquids)}"
+    liquid = t.string("liquid", liquid_desc, tuple(liquids))
+    default_meniscus = "young-laplace" if liquids[liquid].surface_tension_n_m > 0 else "flat"
+    meniscus = t.string("meniscus", f"one of {_quoted(MENISCUS_KINDS)}", MENISCUS_KINDS, default_meniscus)
+    angle_desc = "a finite number with 0 <= contact_angle_deg < 90 (degrees)"
+    contact_angle = t.number("contact_angle_deg", angle_desc, lambda x: 0 <= x < 90, 0.0)
+    beta = t.number("beta", "a finite number >= 0 (wall rise / radius)", _non_negative, None)
     if beta is not None and meniscus != "paper":
-        raise t.error(t.field("beta"), t.data["beta"], f'only used with meniscus = "paper" (this tank has meniscus = "{meniscus}")')
-    return TankConfig(
-        name=t.string("name", "a non-empty string, unique among tanks"),
-        radius_m=t.number("radius", "a finite number > 0 (m)", lambda x: x > 0),
-        fill_depth_m=t.number("fill_depth", "a finite number > 0 (m, static surface centre to bottom)", lambda x: x > 0),
-        position_m=_position(t),
-        liquid=liquid,
-        meniscus=meniscus,
-        contact_angle_deg=t.number("contact_angle_deg", "a finite number with 0 <= contact_angle_deg < 90 (degrees)", lambda x: 0 <= x < 90, 0.0),
-        beta=beta,
-        damping_ratio=t.number("damping_ratio", "a finite number with 0 <= damping_ratio < 1", lambda x: 0 <= x < 1, 0.0),
-    )
+        raise t.error(t.field("beta"), t.data["beta"], f'only used with meniscus = "paper", not "{meniscus}"')
+    damping = t.number("damping_ratio", "a finite number with 0 <= damping_ratio < 1", lambda x: 0 <= x < 1, 0.0)
+    return TankConfig(name, radius, fill_depth, position, liquid, meniscus, contact_angle, beta, damping)
 
 
 def _tanks(root: _Table, liquids: dict[str, Liquid]) -> tuple[TankConfig, ...]:
@@ -289,13 +307,15 @@ def _tanks(root: _Table, liquids: dict[str, Liquid]) -> tuple[TankConfig, ...]:
         tank = _tank(_Table(data, f"tanks[{i}]", root.source, _TANK_KEYS, "a [[tanks]] entry"), liquids)
         for j, other in enumerate(tanks):
             if other.name == tank.name:
-                raise root.error(f"tanks[{i}].name", tank.name, f"must be unique among tanks; already used by tanks[{j}]")
+                raise root.error(
+                    f"tanks[{i}].name", tank.name, f"must be unique among tanks; already used by tanks[{j}]"
+                )
         tanks.append(tank)
     return tuple(tanks)
 
 
 def _check_bond(cfg: SpacecraftConfig) -> None:
-    """Young–Laplace and fitted-beta menisci need a finite Bond number."""
+    """Young–Laplace and fitted-beta paper menisci need a finite Bond number."""
     for i, tank in enumerate(cfg.tanks):
         needs_bond = tank.meniscus == "young-laplace" or (tank.meniscus == "paper" and tank.beta is None)
         if needs_bond and not math.isfinite(cfg.bond_number(tank)):
@@ -304,32 +324,35 @@ def _check_bond(cfg: SpacecraftConfig) -> None:
                 cfg.source,
                 f"tanks[{i}].meniscus",
                 tank.meniscus,
-                f"the Bond number density*g*radius^2/surface_tension is infinite (liquid \"{liquid.name}\" has "
-                f"surface_tension = {liquid.surface_tension_n_m!r} N/m); use meniscus = \"flat\" "
+                f"the Bond number density*g*radius^2/surface_tension is infinite (liquid \"{liquid.name}\" "
+                f"has surface_tension = {liquid.surface_tension_n_m!r} N/m); use meniscus = \"flat\" "
                 f"(or \"paper\" with an explicit beta)",
             )
 
 
 def _check_representable(cfg: SpacecraftConfig) -> None:
     """Ask the physics hook whether each tank's meniscus, and ``cfg.modes`` terms on it, can be modelled."""
-    try:
-        from slosh_ocp.meniscus import build_surface
-        from slosh_ocp.tank import representable_modes
-    except ImportError as exc:  # physics modules not available: field checks only
-        warnings.warn(f"{cfg.source}: meniscus representability not checked ({exc})", RuntimeWarning, stacklevel=3)
-        return
+    from slosh_ocp.meniscus import build_surface  # imported here: the physics modules may import this one
+    from slosh_ocp.tank import representable_modes
+
     limits = []
     for i, tank in enumerate(cfg.tanks):
+        path = f"tanks[{i}]"
         try:
             surface = build_surface(tank.meniscus, cfg.bond_number(tank), tank.contact_angle_deg, tank.beta)
+            wall_rise = surface.wall_rise  # a Young–Laplace surface is solved here, on first use
         except ValueError as exc:
-            raise ConfigError(cfg.source, f"tanks[{i}].meniscus", tank.meniscus, f"the model cannot represent this meniscus: {exc}") from exc
+            raise ConfigError(
+                cfg.source, f"{path}.meniscus", tank.meniscus, f"the model cannot represent this meniscus: {exc}"
+            ) from exc
         try:
             n_max = representable_modes(surface, tank.fill_depth_m / tank.radius_m)
         except ValueError as exc:
-            raise ConfigError(cfg.source, f"tanks[{i}].fill_depth", tank.fill_depth_m, f"the model cannot represent this tank: {exc}") from exc
-        limits.append((n_max, i, surface.wall_rise))
-    n_max, i, wall_rise = min(limits)
+            raise ConfigError(
+                cfg.source, f"{path}.fill_depth", tank.fill_depth_m, f"the model cannot represent this tank: {exc}"
+            ) from exc
+        limits.append((n_max, i, wall_rise))
+    n_max, i, wall_rise = min(limits)  # the tank allowing the fewest modes
     if cfg.modes > n_max:
         tank = cfg.tanks[i]
         raise ConfigError(
@@ -348,9 +371,9 @@ def parse_config(data: dict, source: str = "<config>") -> SpacecraftConfig:
     env = root.table("environment", _ENVIRONMENT_KEYS, "g")
     model = root.table("model", _MODEL_KEYS, "modes")
     name = sc.string("name", "a non-empty string")
-    mass = sc.number("mass", "a finite number > 0 (kg, main body without liquid)", lambda x: x > 0)
+    mass = sc.number("mass", "a finite number > 0 (kg, main body without liquid)", _positive)
     inertia = _inertia(sc)
-    g = env.number("g", "a finite number > 0 (m/s^2, apparent axial acceleration along +z)", lambda x: x > 0)
+    g = env.number("g", "a finite number > 0 (m/s^2, apparent axial acceleration along +z)", _positive)
     modes_desc = f"an integer from 1 to {MAX_MODES} (radial terms per circumferential family)"
     modes = model.required("modes", modes_desc)
     if not isinstance(modes, int) or isinstance(modes, bool):
@@ -358,23 +381,14 @@ def parse_config(data: dict, source: str = "<config>") -> SpacecraftConfig:
     if not 1 <= modes <= MAX_MODES:
         raise model.error("model.modes", modes, f"must be {modes_desc}")
     liquids = _liquids(root)
-    cfg = SpacecraftConfig(
-        name=name,
-        mass_kg=mass,
-        inertia_kg_m2=inertia,
-        g_m_s2=g,
-        modes=modes,
-        liquids=liquids,
-        tanks=_tanks(root, liquids),
-        source=source,
-    )
+    cfg = SpacecraftConfig(name, mass, inertia, g, modes, liquids, _tanks(root, liquids), source)
     _check_bond(cfg)
     _check_representable(cfg)
     return cfg
 
 
 def load_config(path: str | os.PathLike) -> SpacecraftConfig:
-    """Read and validate a spacecraft TOML file."""
+    """Read and validate a spacecraft TOML file; ``source`` of the result and of errors is ``path``."""
     source = os.fspath(path)
     try:
         with open(path, "rb") as f:

@@ -102,6 +102,10 @@ class PaperSurface(StaticSurface):
         return SurfaceQuadrature(R, 2.0 * u * wu, F, slope, cos_incl)
 
 
+#: Largest Bond number solved; above it the wall rise is below 1.4e-3 radii (use "flat").
+MAX_YOUNG_LAPLACE_BOND = 1e6
+
+
 class YoungLaplaceError(ValueError):
     """The Young–Laplace boundary-value problem has no solution the model can use."""
 
@@ -170,6 +174,11 @@ def _solve_young_laplace(bond: float, theta: float):
     """Continuation in Bo from the spherical cap (Bo = 0) to ``bond``."""
     if not (0.0 <= theta < 0.5 * np.pi):
         raise YoungLaplaceError("contact angle must satisfy 0 <= theta_c < 90 deg")
+    if not bond <= MAX_YOUNG_LAPLACE_BOND:
+        raise YoungLaplaceError(
+            f"Bond number {bond:.3g} is above {MAX_YOUNG_LAPLACE_BOND:g}: the meniscus rises less than "
+            f"{planar_wall_rise(MAX_YOUNG_LAPLACE_BOND):.1e} radii; use meniscus = \"flat\""
+        )
     phi_wall = 0.5 * np.pi - theta
     rho_c = 1.0 / np.cos(theta)  # cap radius at Bo = 0
     t = np.linspace(0.0, 1.0, 41)

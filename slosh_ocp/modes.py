@@ -12,15 +12,13 @@ from .tank import TankModel
 def tank_model(cfg: SpacecraftConfig, tank: TankConfig) -> TankModel:
     """Tank-fixed model of one configured tank."""
     liquid = cfg.liquid_of(tank)
-    sigma = liquid.surface_tension_n_m
-    bond = math.inf if sigma == 0.0 else liquid.density_kg_m3 * cfg.g_m_s2 * tank.radius_m**2 / sigma
-    surface = build_surface(tank.meniscus, bond, tank.contact_angle_deg, tank.beta)
+    surface = build_surface(tank.meniscus, cfg.bond_number(tank), tank.contact_angle_deg, tank.beta)
     return TankModel(
         name=tank.name,
         radius_m=tank.radius_m,
         fill_depth_m=tank.fill_depth_m,
         density_kg_m3=liquid.density_kg_m3,
-        surface_tension_n_m=sigma,
+        surface_tension_n_m=liquid.surface_tension_n_m,
         g_m_s2=cfg.g_m_s2,
         surface=surface,
         modes=cfg.modes,

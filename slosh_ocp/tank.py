@@ -173,7 +173,7 @@ class TankModel:
         """Bo = rho g R^2 / sigma (inf without surface tension)."""
         if self.surface_tension_n_m == 0.0:
             return float("inf")
-        return self.density_kg_m3 * self.g_m_s2 * self.radius_m**2 / self.surface_tension_n_m
+        return self.density_kg_m3 * self.g_m_s2 * self.radius_m * self.radius_m / self.surface_tension_n_m
 
     @property
     def liquid_mass_kg(self) -> float:
