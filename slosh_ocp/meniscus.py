@@ -130,21 +130,21 @@ class YoungLaplaceSurface(StaticSurface):
 
     @property
     def wall_rise(self) -> float:
-        sol, _ = self._solution
+        sol = self._solution
         return float(sol.sol(1.0)[1])
 
     @property
     def centre_curvature(self) -> float:
         """C = 2 F''(0): total curvature at the centre (nondimensional)."""
-        return float(self._solution[0].p[1])
+        return float(self._solution.p[1])
 
     @property
     def arc_length(self) -> float:
         """Length of the meridian from centre to wall, in tank radii."""
-        return float(self._solution[0].p[0])
+        return float(self._solution.p[0])
 
     def quadrature(self, n: int) -> SurfaceQuadrature:
-        sol, _ = self._solution
+        sol = self._solution
         t, wt = _gauss_legendre(n, 0.0, 1.0)
         R, F, phi = sol.sol(t)
         length = sol.p[0]
@@ -153,7 +153,7 @@ class YoungLaplaceSurface(StaticSurface):
 
     def residual(self) -> float:
         """Largest relative residual of the collocation solution (scipy's measure)."""
-        return float(np.max(self._solution[0].rms_residuals))
+        return float(np.max(self._solution.rms_residuals))
 
 
 def _young_laplace_rhs(bond: float):
@@ -199,7 +199,7 @@ def _solve_young_laplace(bond: float, theta: float):
         t, y, p = sol.x, sol.y, sol.p
     if np.any(np.diff(sol.y[0]) <= 0):
         raise YoungLaplaceError("Young–Laplace meniscus is not a graph over the radius")
-    return sol, bond
+    return sol
 
 
 def fit_paper_beta(bond: float, contact_angle_deg: float = 0.0) -> float:

@@ -154,3 +154,12 @@ def test_quadrature_resolves_the_singular_wall(surface, monkeypatch):
     fine = make_tank(modes=8, surface=surface, sigma=sigma)
     for m in (0, 1):
         assert np.allclose(family(fine, m).omega, family(base, m).omega, rtol=1e-11, atol=0)
+
+
+@pytest.mark.parametrize("m", [0, 1])
+def test_flat_gram_matrices_are_the_fourier_bessel_norms(m):
+    """Flat surface: P = diag(int J_m(lam R)^2 R dR) = diag((1 - m^2/lam^2) J_m(lam)^2 / 2)."""
+    from slosh_ocp.bessel import neumann_norm
+
+    fam = family(make_tank(modes=10), m)
+    assert np.allclose(fam.coupling, np.diag(neumann_norm(m, fam.roots)), rtol=0, atol=1e-14)
