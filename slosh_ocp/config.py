@@ -14,7 +14,9 @@ from typing import Any, Callable
 
 import numpy as np
 
+from . import meniscus
 from .meniscus import SURFACE_KINDS as MENISCUS_KINDS
+from .tank import representable_modes
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -288,14 +290,14 @@ def _tank(t: _Table, liquids: dict[str, Liquid]) -> TankConfig:
     liquid_desc = f"the name of a [liquids.X] table; known liquids: {_quoted(liquids)}"
     liquid = t.string("liquid", liquid_desc, tuple(liquids))
     default_meniscus = "young-laplace" if liquids[liquid].surface_tension_n_m > 0 else "flat"
-    meniscus = t.string("meniscus", f"one of {_quoted(MENISCUS_KINDS)}", MENISCUS_KINDS, default_meniscus)
+    meniscus_kind = t.string("meniscus", f"one of {_quoted(MENISCUS_KINDS)}", MENISCUS_KINDS, default_meniscus)
     angle_desc = "a finite number with 0 <= contact_angle_deg < 90 (degrees)"
     contact_angle = t.number("contact_angle_deg", angle_desc, lambda x: 0 <= x < 90, 0.0)
     beta = t.number("beta", "a finite number >= 0 (wall rise / radius)", _non_negative, None)
-    if beta is not None and meniscus != "paper":
-        raise t.error(t.field("beta"), t.data["beta"], f'only used with meniscus = "paper", not "{meniscus}"')
+    if beta is not None and meniscus_kind != "paper":
+        raise t.error(t.field("beta"), t.data["beta"], f'only used with meniscus = "paper", not "{meniscus_kind}"')
     damping = t.number("damping_ratio", "a finite number with 0 <= damping_ratio < 1", lambda x: 0 <= x < 1, 0.0)
-    return TankConfig(name, radius, fill_depth, position, liquid, meniscus, contact_angle, beta, damping)
+    return TankConfig(name, radius, fill_depth, position, liquid, meniscus_kind, contact_angle, beta, damping)
 
 
 def _tanks(root: _Table, liquids: dict[str, Liquid]) -> tuple[TankConfig, ...]:
@@ -332,14 +334,11 @@ def _check_bond(cfg: SpacecraftConfig) -> None:
 
 def _check_representable(cfg: SpacecraftConfig) -> None:
     """Ask the physics hook whether each tank's meniscus, and ``cfg.modes`` terms on it, can be modelled."""
-    from slosh_ocp.meniscus import build_surface  # imported here: the physics modules may import this one
-    from slosh_ocp.tank import representable_modes
-
     limits = []
     for i, tank in enumerate(cfg.tanks):
         path = f"tanks[{i}]"
         try:
-            surface = build_surface(tank.meniscus, cfg.bond_number(tank), tank.contact_angle_deg, tank.beta)
+            surface = meniscus.build_surface(tank.meniscus, cfg.bond_number(tank), tank.contact_angle_deg, tank.beta)
             wall_rise = surface.wall_rise  # a Young–Laplace surface is solved here, on first use
         except ValueError as exc:
             raise ConfigError(

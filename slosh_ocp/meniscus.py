@@ -17,6 +17,10 @@ import numpy as np
 from scipy import integrate
 
 
+#: Names of the static-surface models, as the config spells them.
+SURFACE_KINDS = ("flat", "paper", "young-laplace")
+
+
 @dataclass(frozen=True)
 class SurfaceQuadrature:
     """Quadrature on the static surface: ``sum(weight * g(R))`` approximates ``int_0^1 g dR``.
@@ -211,10 +215,6 @@ def planar_wall_rise(bond: float, contact_angle_deg: float = 0.0) -> float:
     """Large-Bo asymptote of the wall rise: the 2-D meniscus at a plane wall, sqrt(2(1-sin th)/Bo)."""
     return float(np.sqrt(2.0 * (1.0 - np.sin(np.radians(contact_angle_deg))) / bond))
 
-
-
-
-SURFACE_KINDS = ("flat", "paper", "young-laplace")
 
 
 def build_surface(

@@ -175,7 +175,7 @@ class TankModel:
             return float("inf")
         return self.density_kg_m3 * self.g_m_s2 * self.radius_m * self.radius_m / self.surface_tension_n_m
 
-    @property
+    @cached_property
     def liquid_mass_kg(self) -> float:
         """rho (pi R^2 h + meniscus volume above the centre level)."""
         meniscus = 2.0 * np.pi * self.surface.volume_integral(quadrature_nodes(self.modes))
