@@ -364,7 +364,8 @@ def _run_ocp(args: argparse.Namespace) -> int:
     doc = {"config": sc.config.source, "maneuver": args.maneuver, "amount": args.amount, "axis": args.axis,
            "bound": args.fmax, "final_time": "minimum" if args.min_time else "fixed",
            "solver": {"status": result.status, "iterations": result.iterations, "seconds": result.solve_time_s,
-                      "intervals": result.intervals, "objective": result.objective, "tf_s": result.tf}}
+                      "intervals": result.intervals, "objective": result.objective, "tf_s": result.tf,
+                      "initial_guess": result.guess}}
     return _finish_maneuver(args, sc, result.driver, doc, f"{sc.config.name}: optimal {args.maneuver}")
 
 

@@ -1,16 +1,20 @@
-"""Optimal maneuvers by direct collocation (Hermite–Simpson, CasADi Opti + IPOPT).
+"""Optimal maneuvers by direct collocation (Hermite–Simpson, IPOPT).
 
-The same ``slosh_ode`` Function is evaluated at the K + 1 mesh nodes and the K midpoints (mapped,
-so the NLP grows linearly with K). The driven input (a force for a velocity change, a torque for
-a slew) is piecewise linear between the nodes — exactly what the CSV driver and the
-re-simulation use, and what Hermite–Simpson integrates to fourth order (its midpoint input is the
-mean of the node inputs, so the Simpson rule and the re-simulation see the same impulse). States are scaled by their magnitudes along the initial guess (a ZVD-shaped
-driver), the input by its bound, the final time by the guess's.
+The transcription (:mod:`slosh_ocp.collocation`) is separated Hermite–Simpson on the implicit
+equations of motion, with exact per-point derivatives. The driven input (a force for a velocity
+change, a torque for a slew) is piecewise linear between the nodes: exactly what the CSV driver
+and the re-simulation use, and what Hermite–Simpson integrates to fourth order.
 
 Problems: ``dv`` (velocity change along a body axis, |F| <= Fmax) and ``slew`` (rest-to-rest
-rotation about a body axis, |M| <= Mmax), each with a slosh-free end (every slosh state zero), a
-fixed final time (minimum control effort) or minimum time (plus a 1e-4 effort regularisation).
-Optional rate bound on the input.
+rotation about a body axis, |M| <= Mmax), each with a slosh-free end (every slosh state zero),
+either a fixed final time (minimum control effort) or minimum time (plus a 1e-4 effort
+regularisation), and an optional bound on the input rate.
+
+Initial point: for a fixed final time, the minimum-energy input of the model linearised about
+rest (controllability Gramian), aimed twice at the nonlinear model's end state, so IPOPT starts
+next to the answer. If that input exceeds the bound, and for minimum time, a ZVD-shaped driver at
+half the bound. States and accelerations are scaled by
+their magnitudes along the guess, the input by its bound, the final time by the guess's.
 """
 from __future__ import annotations
 
@@ -18,22 +22,20 @@ import math
 import time
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from .drivers import AXES, Driver, combine, step
 from .shaping import zvd
+from .collocation import ACCEL_STATES, Mesh, Scales, transcribe
 from .simulate import simulate_rk4
 from .spacecraft import Spacecraft
 
 KINDS = ("dv", "slew")
 #: Mesh intervals per shortest retained slosh period (the issue's minimum).
 INTERVALS_PER_PERIOD = 10
-#: IPOPT Hessian modes tried in turn: L-BFGS is ~5x cheaper per iteration than the exact
-#: Lagrangian Hessian of the mapped dynamics, which is the fallback when L-BFGS stalls.
-HESSIANS = ("limited-memory", "exact")
-#: L-BFGS either converges fast (about 30 iterations on one tank) or stalls: cap it.
-LBFGS_ITERATIONS = 120
+#: Weight of the control effort in the minimum-time objective (regularises bang-bang arcs).
+MIN_TIME_EFFORT_WEIGHT = 1e-4
 #: IPOPT statuses accepted (the re-simulation, not the NLP, then judges the maneuver).
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -82,6 +84,9 @@ class Maneuver:
 
 @dataclass(frozen=True)
 class OCPSolution:
+    """The optimal maneuver: the driver, tf (s), the objective, IPOPT's status and iteration count,
+    the wall time of the whole call (s) and the mesh."""
+
     driver: Driver
     tf: float
     objective: float
@@ -91,6 +96,8 @@ class OCPSolution:
     intervals: int
     t: np.ndarray  #: mesh nodes
     X: np.ndarray  #: (nx, K + 1) states at the nodes (the NLP's prediction)
+    guess: str  #: "minimum-energy" (linear model, fixed time) or "shaped" (ZVD)
+    timings: dict[str, float]  #: IPOPT's wall seconds per callback (nlp_jac_g, nlp_hess_l, ...)
 
 
 def shortest_period(sc: Spacecraft) -> float:
@@ -127,100 +134,153 @@ def guess_driver(sc: Spacecraft, man: Maneuver) -> Driver:
     return combine(first, Driver(second.name, second.times + half, second.values), name="guess")
 
 
-def _final_constraints(sc: Spacecraft, man: Maneuver, x_end: ca.MX) -> list:
-    cons = []
+def end_conditions(sc: Spacecraft, man: Maneuver) -> dict[int, float]:
+    """State index -> value at the end: every slosh state zero and the maneuver done."""
+    fixed: dict[int, float] = {}
     for i in range(len(sc.tanks)):
         sl = sc.tank_slice(i)
-        cons.append(x_end[sl.start:sl.stop] == 0)  # slosh-free end
+        fixed.update({n: 0.0 for n in range(sl.start, sl.stop)})
     k = AXES[man.axis]
     if man.kind == "dv":
-        cons.append(x_end[3 + k] == man.amount)
+        fixed[3 + k] = man.amount
     else:
         sigma = np.zeros(3)
         sigma[k] = math.tan(man.amount / 4.0)
-        cons += [x_end[6:9] == sigma, x_end[9:12] == 0]
-    return cons
+        fixed.update({6 + n: sigma[n] for n in range(3)})
+        fixed.update({9 + n: 0.0 for n in range(3)})
+    return fixed
+
+
+def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: int) -> Driver | None:
+    """The least-effort input of the model linearised about rest that meets the end conditions
+    at ``tf`` (s), piecewise linear through the mesh nodes; None if it exceeds the bound.
+
+    With the finite-horizon controllability Gramian W (Van Loan's exponential) and the end
+    conditions C x(tf) = d, u(t) = b^T exp(A^T (tf - t)) C^T nu with (C W C^T) nu = d (least
+    squares: modes the input cannot reach by symmetry stay at zero). Near-optimal for a fixed-time
+    maneuver of the nonlinear model, so IPOPT starts next to its answer.
+    """
+    A, B = (np.array(m) for m in sc.jacobians(sc.rest_state(), np.zeros(6), sc.nominal_parameters))
+    b = B[:, man.channel]
+    n = A.shape[0]
+    van_loan = scipy.linalg.expm(np.block([[-A, np.outer(b, b)], [np.zeros((n, n)), A.T]]) * tf)
+    gramian = van_loan[n:, n:].T @ van_loan[:n, n:]
+    fixed = end_conditions(sc, man)
+    rows = np.array(sorted(fixed))
+    d = np.array([fixed[i] for i in rows])
+    step_back = scipy.linalg.expm(A.T * tf / intervals)
+    t = tf / intervals * np.arange(intervals + 1)
+
+    def driver(target: np.ndarray) -> Driver:
+        y = np.zeros(n)
+        y[rows] = np.linalg.lstsq(gramian[np.ix_(rows, rows)], target, rcond=1e-12)[0]
+        values = np.zeros((intervals + 2, 6))
+        for k in range(intervals, -1, -1):  # u(t_k) = b^T exp(A^T (tf - t_k)) C^T nu
+            values[k, man.channel] = b @ y
+            y = step_back @ y
+        return Driver("minimum-energy", np.append(t, t[-1]), values)
+
+    target = d.copy()
+    for _ in range(CORRECTIONS):  # aim off by the nonlinear model's miss
+        guess = driver(target)
+        if not np.all(np.isfinite(guess.values)) or np.abs(guess.values).max() > 0.95 * man.umax:
+            return None
+        end = simulate_rk4(sc, guess, tf, tf / (2 * intervals)).x[-1]
+        target -= end[rows] - d
+    return driver(target)
+
+
+#: Newton corrections of the minimum-energy guess's aim on the nonlinear model.
+CORRECTIONS = 2
+#: A state's scale is at least this fraction of the largest in its group (see :func:`_scale`).
+SCALE_FLOOR = 1e-3
+
+
+def _scale(values: np.ndarray, groups: list[list[int]]) -> np.ndarray:
+    """Nominal magnitude of each column: its largest value along the guess, but at least
+    ``SCALE_FLOOR`` times the largest of its group (quantities of one kind and unit), so that a
+    state excited only at second order (1e-8 where its neighbours are 1e-2) does not blow the
+    scaled Jacobian up; 1 for a group that stays zero."""
+    peak = np.abs(values).max(axis=0)
+    scale = np.ones_like(peak)
+    for group in groups:
+        top = peak[group].max()
+        if top > 1e-12:
+            scale[group] = np.maximum(peak[group], SCALE_FLOOR * top)
+    return scale
+
+
+def _state_groups(sc: Spacecraft) -> list[list[int]]:
+    """Body position, velocity, attitude, rate; the tanks' potentials and wave heights."""
+    groups = [list(range(k, k + 3)) for k in (0, 3, 6, 9)]
+    potentials, waves = [], []
+    for i in range(len(sc.tanks)):
+        sl = sc.tank_slice(i)
+        for n, name in enumerate(sc.state_names[sl], sl.start):
+            (potentials if name.split(".")[-1][0] in "ab" else waves).append(n)
+    return groups + [potentials, waves]
+
+
+def _bounds(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales) -> tuple[np.ndarray, np.ndarray]:
+    """Variable bounds: |u| <= u_max, tf within 0.05..5 x the guess's, rest at the start, the end
+    conditions at the end (scaled)."""
+    lbx, ubx = np.full(mesh.size, -np.inf), np.full(mesh.size, np.inf)
+    inputs = [mesh.input(j) for j in range(mesh.points)]
+    lbx[inputs], ubx[inputs] = -1.0, 1.0
+    if mesh.free_time:
+        lbx[mesh.tf_index], ubx[mesh.tf_index] = 0.05, 5.0
+    start_at_rest = [mesh.state(0, i) for i in range(sc.nx)]
+    lbx[start_at_rest] = ubx[start_at_rest] = 0.0
+    for state, value in end_conditions(sc, man).items():
+        index = mesh.state(mesh.points - 1, state)
+        lbx[index] = ubx[index] = value / scales.state[state]
+    return lbx, ubx
 
 
 def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter: int = 500) -> OCPSolution:
     """Solve the maneuver; raises :class:`OCPError` with the solver status when it fails."""
+    start = time.perf_counter()
     if man.kind == "dv" and man.tf is not None:
         needed = (sc.config.mass_kg + sc.liquid_mass_kg) * abs(man.amount)
         if man.umax * man.tf < needed:
             raise OCPError(
                 f"the horizon is too short: the largest impulse Fmax * tf = {man.umax * man.tf:.6g} N s is below "
                 f"the demanded (m0 + m_L) * dv = {needed:.6g} N s", "Infeasible (impulse bound)")
-    guess = guess_driver(sc, man)
-    tf_guess = man.tf if man.tf is not None else guess.end_time
-    K = intervals or intervals_needed(sc, tf_guess)
-    dt_guess = tf_guess / K
-    traj = simulate_rk4(sc, guess, tf_guess, dt_guess)
-    scale = np.abs(traj.x).max(axis=0)
-    scale[scale < 1e-9] = 1.0
-    nx, ch = sc.nx, man.channel
-
-    opti = ca.Opti()
-    Xs = opti.variable(nx, K + 1)
-    Us = opti.variable(1, K + 1)
-    Ms = 0.5 * (Us[:, :-1] + Us[:, 1:])
-    S = ca.DM(scale)
-    X = ca.diag(S) @ Xs
-    U, Um = man.umax * Us, man.umax * Ms
-    if man.tf is None:
-        tfs = opti.variable()
-        tf = tf_guess * tfs
-        opti.subject_to(opti.bounded(0.05, tfs, 5.0))
-        opti.set_initial(tfs, 1.0)
-    else:
-        tf = man.tf
-    h = tf / K
-    rows = np.zeros((6, 1))
-    rows[ch] = 1.0
-    p = ca.repmat(ca.DM(sc.nominal_parameters), 1, K + 1)
-    f_nodes = sc.dynamics.map(K + 1)(X, ca.DM(rows) @ U, p)
-    x_mid = 0.5 * (X[:, :-1] + X[:, 1:]) + h / 8 * (f_nodes[:, :-1] - f_nodes[:, 1:])
-    f_mid = sc.dynamics.map(K)(x_mid, ca.DM(rows) @ Um, p[:, :K])
-    defect = X[:, 1:] - X[:, :-1] - h / 6 * (f_nodes[:, :-1] + 4 * f_mid + f_nodes[:, 1:])
-    opti.subject_to(ca.vec(ca.diag(1 / S) @ defect) == 0)
-    opti.subject_to(Xs[:, 0] == 0)
-    for con in _final_constraints(sc, man, X[:, -1]):
-        opti.subject_to(con)
-    opti.subject_to(opti.bounded(-1, Us, 1))
-    if man.rate_max is not None:
-        limit = man.rate_max * h / man.umax
-        opti.subject_to(opti.bounded(-limit, Us[:, 1:] - Us[:, :-1], limit))
-    effort = h / 6 * ca.sum2(Us[:, :-1] ** 2 + 4 * Ms**2 + Us[:, 1:] ** 2)
-    objective = effort if man.tf is not None else tf / tf_guess + 1e-4 * effort / tf_guess
-    opti.minimize(objective)
-
-    # Initial guess: the shaped driver's simulation on the mesh.
-    t_nodes = dt_guess * np.arange(K + 1)
-    opti.set_initial(Xs, (traj.x / scale).T)
-    opti.set_initial(Us, guess.at(t_nodes)[:, ch][None, :] / man.umax)
-    start = time.perf_counter()
-    sol, status = None, "not run"
-    for hessian in HESSIANS:  # quasi-Newton first (cheap iterations), exact Hessian if it stalls
-        iterations = min(max_iter, LBFGS_ITERATIONS) if hessian == "limited-memory" else max_iter
-        opti.solver("ipopt", {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes"},
-                    {"max_iter": iterations, "tol": 1e-9, "constr_viol_tol": 1e-11,
-                     "hessian_approximation": hessian})
-        try:
-            sol = opti.solve()
-        except RuntimeError:
-            sol = None
-        stats = opti.stats()
-        if sol is not None and stats.get("return_status") in CONVERGED:
-            break
-        sol = None
-        status = f"{stats.get('return_status', 'unknown')} after {stats.get('iter_count', '?')} iterations"
-    if sol is None:
-        raise OCPError(f"IPOPT did not find a maneuver: {status}", status.split(" after")[0])
-    seconds = time.perf_counter() - start
-    stats = sol.stats()
-    tf_value = float(sol.value(tf))
+    shaped = guess_driver(sc, man)
+    tf_ref = man.tf if man.tf is not None else shaped.end_time
+    K = intervals or intervals_needed(sc, tf_ref)
+    near = minimum_energy_driver(sc, man, man.tf, K) if man.tf is not None else None
+    guess = near or shaped
+    ch = man.channel
+    # Initial point and scaling: the guess simulated at the collocation points.
+    traj = simulate_rk4(sc, guess, tf_ref, tf_ref / (2 * K))
+    u_points = guess.at(traj.t)
+    u_points[-1] = guess.at(np.array([np.nextafter(tf_ref, 0.0)]))[0]  # before the drop at tf
+    accel = np.array(sc.dynamics.map(traj.t.size)(traj.x.T, u_points.T, sc.nominal_parameters)).T[:, ACCEL_STATES]
+    scales = Scales(_scale(traj.x, _state_groups(sc)), _scale(accel, [[0, 1, 2], [3, 4, 5]]), man.umax)
+    options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
+               "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-10}
+    if near is not None:  # start next to the answer: a small barrier parameter from the outset
+        options["ipopt.mu_init"] = 1e-4
+    nlp = transcribe(sc, ch, scales, K, man.tf, tf_ref, man.rate_max, MIN_TIME_EFFORT_WEIGHT, options)
+    mesh = nlp.mesh
+    w0 = np.hstack([traj.x / scales.state, accel / scales.accel, u_points[:, ch:ch + 1] / man.umax]).ravel()
+    lbx, ubx = _bounds(sc, man, mesh, scales)
+    result = nlp.solver(x0=np.append(w0, 1.0) if mesh.free_time else w0, lbx=lbx, ubx=ubx, lbg=nlp.lbg,
+                        ubg=nlp.ubg)
+    stats = nlp.solver.stats()
+    status = stats.get("return_status", "unknown")
+    if status not in CONVERGED:
+        raise OCPError(f"IPOPT did not find a maneuver: {status} after {stats.get('iter_count', '?')} iterations",
+                       status)
+    w = np.array(result["x"]).ravel()
+    tf_value = tf_ref * w[mesh.tf_index] if mesh.free_time else man.tf
+    blocks = w[:mesh.points * mesh.block].reshape(mesh.points, mesh.block)
     t = tf_value / K * np.arange(K + 1)
     values = np.zeros((K + 2, 6))
-    values[:-1, ch] = np.atleast_1d(sol.value(U)).ravel()
+    values[:-1, ch] = man.umax * blocks[0::2, -1]
     end = Driver("optimal", np.append(t, t[-1]), values)  # drops to zero at tf
-    return OCPSolution(end, tf_value, float(sol.value(objective)), stats["return_status"],
-                       int(stats["iter_count"]), seconds, K, t, np.array(sol.value(X)))
+    timings = {key[len("t_wall_"):]: float(value) for key, value in stats.items() if key.startswith("t_wall_nlp")}
+    return OCPSolution(end, tf_value, float(result["f"]), status, int(stats["iter_count"]),
+                       time.perf_counter() - start, K, t, (blocks[0::2, :sc.nx] * scales.state).T,
+                       "minimum-energy" if near is not None else "shaped", timings)

@@ -297,6 +297,21 @@ class Spacecraft:
         )
 
     @cached_property
+    def implicit_dynamics(self) -> ca.Function:
+        """``slosh_implicit(x, u, w_dot, p) -> (xdot, residual)``: the dynamics with the body
+        acceleration ``w_dot = [dv/dt, domega/dt]`` (m/s^2, rad/s^2) given instead of solved;
+        ``residual = mass(x) w_dot - rhs(x, u)`` (N, N m) is zero on the true motion.
+
+        Without the symbolic 6x6 solve every term is a low-order polynomial (the MRP kinematics
+        rational), so its derivatives are sparse and cheap: the form collocation uses.
+        """
+        x, u, p = ca.SX.sym("x", self.nx), ca.SX.sym("u", 6), ca.SX.sym("p", len(PARAMETER_NAMES))
+        w_dot = ca.SX.sym("w_dot", 6)
+        e = self._expressions(x, u, p, w_dot)
+        return ca.Function("slosh_implicit", [x, u, w_dot, p], [e["x_dot"], e["mass"] @ w_dot - e["rhs"]],
+                           ["x", "u", "w_dot", "p"], ["xdot", "residual"])
+
+    @cached_property
     def jacobians(self) -> ca.Function:
         """``slosh_jac(x, u, p) -> (A, B)``: exact Jacobians of xdot (CasADi, not finite differences)."""
         s = self._symbols

@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import json
 
+import casadi as ca
 import numpy as np
 import pytest
 
 from conftest import MODELS, spacecraft_document, tank_entry
 from slosh_ocp.cli import main
+from slosh_ocp.collocation import Scales, transcribe
 from slosh_ocp.config import load_config, parse_config
 from slosh_ocp.drivers import step
 from slosh_ocp.linear import linearize
@@ -56,6 +58,47 @@ def test_collocation_converges_under_mesh_refinement(single):
     objectives = [solve(sc, man, intervals=k).objective for k in (40, 80, 160)]
     assert abs(objectives[2] - objectives[1]) <= 1e-4 * abs(objectives[2])
     assert abs(objectives[2] - objectives[1]) < abs(objectives[1] - objectives[0])
+
+
+@pytest.mark.parametrize("tf", [20.0, None], ids=["fixed-time", "minimum-time"])
+def test_slew_is_achieved_rest_to_rest_and_slosh_free(single, tf):
+    """Rest-to-rest slew of 0.1 rad about y with |My| <= 5 N m: the re-simulation ends on the
+    demanded attitude, at rest, with no slosh; minimum time is no longer than the fixed time."""
+    sc = single[0]
+    sol = solve(sc, Maneuver("slew", "y", 0.1, 5.0, tf))
+    v = verify(sc, sol.driver)
+    assert 4 * np.arctan(v.final_state[7]) == pytest.approx(0.1, rel=1e-6)
+    assert np.abs(v.final_state[[6, 8]]).max() < 1e-12
+    assert np.abs(v.final_state[9:12]).max() < 1e-8  # rad/s
+    assert v.residual_wave_max_m < 1e-6
+    assert np.abs(sol.driver.values[:, 4]).max() <= 5.0 * (1 + 1e-8)
+    assert sol.tf <= 20.0
+
+
+@pytest.mark.parametrize("tf", [5.0, None], ids=["fixed-time", "free-time"])
+def test_hand_assembled_derivatives_equal_casadi_ad(tf):
+    """The per-point Jacobian and Hessian handed to IPOPT equal CasADi's own AD of the same NLP
+    (an off-axis tank, so every coupling term is present; random scales and multipliers)."""
+    doc = spacecraft_document([tank_entry("c", 0.4, 0.5, [0.3, 0.2, 0.1], "flat")], modes=2)
+    sc = Spacecraft(parse_config(doc))
+    rng = np.random.default_rng(7)
+    scales = Scales(rng.uniform(0.5, 2.0, sc.nx), rng.uniform(0.5, 2.0, 6), 3.0)
+    nlp = transcribe(sc, 4, scales, 3, tf, 4.0, 2.0, 1e-4, {"print_time": False})
+    w, lam_f, lam_g = ca.MX.sym("w", nlp.mesh.size), ca.MX.sym("lf"), ca.MX.sym("lg", nlp.lbg.size)
+    g = nlp.jacobian(w, [])[0]
+    f = nlp.solver.get_function("nlp_f")(w, [])
+    auto = ca.Function("auto", [w, lam_f, lam_g],
+                       [ca.jacobian(g, w), ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), w)[0])])
+    for _ in range(3):
+        w0 = rng.normal(0.0, 0.3, nlp.mesh.size)
+        if tf is None:
+            w0[nlp.mesh.tf_index] = 1.2
+        lf, lg = rng.normal(), rng.normal(size=nlp.lbg.size)
+        J_auto, H_auto = (np.array(m) for m in auto(w0, lf, lg))
+        J_hand = np.array(ca.densify(nlp.jacobian(w0, [])[1]))
+        H_hand = np.array(ca.densify(nlp.hessian(w0, [], lf, lg)))
+        assert np.abs(J_hand - J_auto).max() <= 1e-10 * np.abs(J_auto).max()
+        assert np.abs(H_hand - H_auto).max() <= 1e-10 * np.abs(H_auto).max()
 
 
 def test_impossible_horizon_is_reported(single):
