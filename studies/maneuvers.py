@@ -4,7 +4,8 @@ Objective: compare the drivers that deliver one velocity change Delta-v = 100 N 
 body x: the step (10 N for 10 s), the paper's linear-step (ramp 5 s to 10 N, hold; same impulse),
 the step shaped by ZV, ZVD and EI shapers on the first lateral x mode of the coupled spacecraft
 (linear modal table), the step shaped by ZVD convolved over all lateral x modes ("multi-zvd"; modes
-closer than 3 % in frequency share one design frequency) and the minimum-time optimal maneuver of
+closer than 3 % in frequency share one design frequency), the same with ZV ("multi-zv", an addition:
+the shortest shaper that cancels every mode) and the minimum-time optimal maneuver of
 the collocation OCP (|Fx| <= 10 N, every slosh state zero at the end). Layouts: the four of the
 paper's Fig. 3 (models/paper_layout_*.toml) and two R = 0.4 m tanks filled unequally
 (models/paper_two_tanks_h06.toml, h2 = 0.6 h1). Every driver is judged by a CVODES re-simulation
@@ -28,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import multiprocessing
 import pathlib
 import sys
@@ -48,8 +48,8 @@ LAYOUTS = [("single", "paper_layout_single.toml", "1 x R 0.6 m"),
            ("four-row", "paper_layout_four_row.toml", "4 x R 0.3 m, row"),
            ("two-unequal", "paper_two_tanks_h06.toml", "2 x R 0.4 m, h2 = 0.6 h1")]
 FMAX, PULSE, RAMP = 10.0, 10.0, 5.0  #: N, s, s
-DRIVERS = ("step", "linear-step", "zv", "zvd", "ei", "multi-zvd", "optimal")
-SHAPERS = ("zv", "zvd", "ei", "multi-zvd")
+DRIVERS = ("step", "linear-step", "zv", "zvd", "ei", "multi-zv", "multi-zvd", "optimal")
+SHAPERS = ("zv", "zvd", "ei", "multi-zv", "multi-zvd")
 ROBUST_CASES = ("single", "two-unequal")
 #: Lateral x modes whose frequencies lie within this relative span share one multi-mode design
 #: frequency (their mean): ZVD leaves V < 6e-4 of a unit impulse 1.5 % off its design frequency,
@@ -71,9 +71,24 @@ def log(message: str) -> None:
 
 
 def x_modes(sc: Spacecraft) -> list[tuple[float, float]]:
-    """(omega rad/s, zeta) of the coupled lateral modes along x, ascending; round-off zeta clipped to 0."""
-    return [(m.omega_rad_s, max(0.0, m.damping_ratio)) for m in linearize(sc).modes
-            if m.family == "lateral" and m.direction == "x"]
+    """(omega rad/s, zeta) of the coupled lateral modes along x, ascending; round-off zeta clipped to 0.
+
+    The x and y modes of an axisymmetric tank are degenerate, so the eigensolver may return any basis
+    of the pair and the energy attribution can then call both members "y" (it happens for the single
+    tank at 1.125 x its fill). A tank and radial index with no x mode but two degenerate y modes
+    (within 1e-6) counts one of them as its x mode, unless an x mode already has that frequency.
+    """
+    def near(a, b) -> bool:
+        return abs(a.omega_rad_s / b.omega_rad_s - 1.0) < 1e-6
+
+    lateral = [m for m in linearize(sc).modes if m.family == "lateral"]
+    picked = [m for m in lateral if m.direction == "x"]
+    for m in lateral:
+        same = [o for o in lateral if o is not m and (o.tank, o.tank_fixed_n) == (m.tank, m.tank_fixed_n)]
+        if (m.direction == "y" and not any((p.tank, p.tank_fixed_n) == (m.tank, m.tank_fixed_n) for p in picked)
+                and any(near(o, m) for o in same) and not any(near(p, m) for p in picked)):
+            picked.append(m)
+    return sorted((m.omega_rad_s, max(0.0, m.damping_ratio)) for m in picked)
 
 
 def clustered(modes: list[tuple[float, float]], span: float = CLUSTER_SPAN) -> list[tuple[float, float]]:
@@ -88,9 +103,10 @@ def clustered(modes: list[tuple[float, float]], span: float = CLUSTER_SPAN) -> l
 
 
 def design_shapers(modes: list[tuple[float, float]]) -> dict[str, shaping.Shaper]:
-    """ZV, ZVD, EI on the first mode; ZVD convolved over the clustered modes."""
+    """ZV, ZVD, EI on the first mode; ZV and ZVD convolved over the clustered modes."""
     omega, zeta = modes[0]
     return {"zv": shaping.zv(omega, zeta), "zvd": shaping.zvd(omega, zeta), "ei": shaping.ei(omega, zeta),
+            "multi-zv": shaping.convolved(shaping.zv, clustered(modes)),
             "multi-zvd": shaping.convolved(shaping.zvd, clustered(modes))}
 
 
@@ -103,10 +119,17 @@ def scaled_fill(cfg: SpacecraftConfig, factor: float) -> SpacecraftConfig:
 def measured(sc: Spacecraft, driver: drivers.Driver) -> dict:
     """CVODES verification figures of one driver (units in the keys)."""
     v = maneuver.verify(sc, driver)
+    traj = v.trajectory
+    after = traj.t >= v.maneuver_time_s
+
+    def residual(direction: str) -> float:
+        columns = [k for k, n in enumerate(traj.output_names) if n.startswith("wave_") and n.endswith(direction)]
+        return 1e3 * float(np.abs(traj.y[np.ix_(after, columns)]).max())
+
     return {"maneuver_time_s": v.maneuver_time_s, "peak_force_N": v.peak_force_N,
             "impulse_N_s": float(driver.impulse()[0]), "vx_end_mm_s": 1e3 * float(v.final_state[3]),
-            "residual_wave_mm": 1e3 * v.residual_wave_max_m, "residual_energy_mJ": 1e3 * v.residual_slosh_energy_J,
-            "knots": int(driver.times.size)}
+            "residual_wave_mm": 1e3 * v.residual_wave_max_m, "residual_wave_y_mm": residual("_y"),
+            "residual_energy_mJ": 1e3 * v.residual_slosh_energy_J, "knots": int(driver.times.size)}
 
 
 # --- optimal maneuvers in worker processes ----------------------------------------------------
@@ -168,7 +191,7 @@ class OCPRunner(threading.Thread):
                     result = {"ok": False, "status": f"worker exited with code {worker.exitcode}"}
                 elif elapsed > self.budget_s:
                     worker.terminate()
-                    result = {"ok": False, "status": f"timed out after {self.budget_s:g} s",
+                    result = {"ok": False, "status": f"no result within the {self.budget_s:g} s budget",
                               "message": f"the wall-time budget of {self.budget_s:g} s ran out"}
                 if result is not None:
                     worker.join()
@@ -264,42 +287,64 @@ def conclusions(rows: list[dict], robust: list[dict], designs: dict[str, dict]) 
     ok = [r for r in rows if r["status"] == "ok"]
     out = []
     impulses = [r["impulse_N_s"] for r in ok]
-    dv = [r["vx_end_mm_s"] / designs[r["layout"]]["dv_mm_s"] - 1.0 for r in ok if r["driver"] != "step"]
-    out.append(f"Same Delta-v: every verified driver has impulse {min(impulses):.4f}-{max(impulses):.4f} N s, and "
-               f"the body velocity at the end of every driver but the step is within {100 * max(map(abs, dv)):.2f} % "
-               f"of 100 N s / (m0 + m_L) (the step ends with part of the momentum in the sloshing liquid).")
+
+    def dv_error(r: dict) -> float:
+        return 100 * abs(r["vx_end_mm_s"] / designs[r["layout"]]["dv_mm_s"] - 1.0)
+
+    quiet = [dv_error(r) for r in ok if r["driver"] not in ("step", "linear-step")]
+    loud = [dv_error(r) for r in ok if r["driver"] in ("step", "linear-step")]
+    out.append(f"Same Delta-v: every verified driver has impulse {min(impulses):.4f}-{max(impulses):.4f} N s; the body "
+               f"velocity vx at the end of every shaped and optimal driver is within {max(quiet):.2f} % of "
+               f"100 N s / (m0 + m_L), while the step and linear-step end {min(loud):.2f}-{max(loud):.2f} % off "
+               f"(part of the momentum is still in the sloshing liquid).")
     for dname in ("linear-step", *SHAPERS):
         ratios = [by[n, dname]["residual_wave_mm"] / by[n, "step"]["residual_wave_mm"] for n in names]
-        extra = [by[n, dname]["maneuver_time_s"] - by[n, "step"]["maneuver_time_s"] for n in names]
+        times = [by[n, dname]["maneuver_time_s"] for n in names]
+        peaks = [by[n, dname]["peak_force_N"] for n in names]
         out.append(f"{dname}: residual wall wave {min(ratios):.3g}-{max(ratios):.3g} x the step's over the five "
                    f"layouts (" + ", ".join(f"{n} {by[n, dname]['residual_wave_mm']:.3g} mm" for n in names)
-                   + f"), for {min(extra):.2f}-{max(extra):.2f} s more than the step's 10 s.")
+                   + f"), maneuver time {min(times):.2f}-{max(times):.2f} s against the step's 10 s, peak force "
+                   f"{min(peaks):.3g}-{max(peaks):.3g} N.")
+    single = designs["single"]["modes"]
+    out.append(f"The first-mode shapers leave {by['single', 'zvd']['residual_wave_mm']:.3g}-"
+               f"{by['single', 'zv']['residual_wave_mm']:.3g} mm on the single tank because the step also excites its "
+               f"higher radial lateral modes ({single[1][0]:.3g}-{single[-1][0]:.3g} rad/s), which carry most of the "
+               f"wall wave once mode 1 is cancelled: shaping for all {len(single)} (multi-zv, "
+               f"{by['single', 'multi-zv']['maneuver_time_s']:.2f} s) leaves "
+               f"{by['single', 'multi-zv']['residual_wave_mm']:.2g} mm.")
     u = "two-unequal"
     modes = designs[u]["modes"]
-    out.append(f"Unequal fill splits the first x mode ({modes[0][0]:.4f} and {modes[1][0]:.4f} rad/s, "
-               f"{100 * (modes[1][0] / modes[0][0] - 1):.1f} % apart): the single-mode shapers designed on the lower one "
-               f"leave zv {by[u, 'zv']['residual_wave_mm']:.3g} / zvd {by[u, 'zvd']['residual_wave_mm']:.3g} / ei "
-               f"{by[u, 'ei']['residual_wave_mm']:.3g} mm against {by['single', 'zv']['residual_wave_mm']:.3g} / "
-               f"{by['single', 'zvd']['residual_wave_mm']:.3g} / {by['single', 'ei']['residual_wave_mm']:.3g} mm on "
-               f"the single tank, and multi-zvd {by[u, 'multi-zvd']['residual_wave_mm']:.3g} mm.")
+    out.append(f"Unequal fill splits the first x mode into {modes[0][0]:.4f} and {modes[1][0]:.4f} rad/s "
+               f"({100 * (modes[1][0] / modes[0][0] - 1):.1f} % apart): zv on the lower one leaves "
+               f"{by[u, 'zv']['residual_wave_mm']:.3g} mm, multi-zv {by[u, 'multi-zv']['residual_wave_mm']:.3g} mm and "
+               f"multi-zvd {by[u, 'multi-zvd']['residual_wave_mm']:.3g} mm, of which "
+               f"{by[u, 'multi-zvd']['residual_wave_y_mm']:.3g} mm is the y wave: the yaw that the unequal fill adds "
+               f"excites the y modes at second order, which the x modes of the linear model about rest do not see.")
     opt = [n for n in names if by[n, "optimal"]["status"] == "ok"]
     if opt:
-        out.append("optimal (minimum time, slosh-free end): " + ", ".join(
-            f"{n} {by[n, 'optimal']['maneuver_time_s']:.2f} s / {by[n, 'optimal']['residual_wave_mm']:.3g} mm "
-            f"(zv {by[n, 'zv']['maneuver_time_s']:.2f} s / {by[n, 'zv']['residual_wave_mm']:.3g} mm)" for n in opt)
-            + " - the shortest slosh-free maneuver, verified by the re-simulation.")
+        out.append("optimal (minimum time, |Fx| <= 10 N, slosh-free end): " + ", ".join(
+            f"{n} {by[n, 'optimal']['maneuver_time_s']:.2f} s and {by[n, 'optimal']['residual_wave_mm']:.2g} mm "
+            f"(multi-zv {by[n, 'multi-zv']['maneuver_time_s']:.2f} s and "
+            f"{by[n, 'multi-zv']['residual_wave_mm']:.2g} mm)"
+            for n in opt) + ", the shortest slosh-free maneuver in the re-simulation.")
     failed = [n for n in names if by[n, "optimal"]["status"] != "ok"]
     if failed:
-        out.append("optimal not available for " + ", ".join(f"{n} ({by[n, 'optimal']['status']})" for n in failed) + ".")
+        out.append("No optimal maneuver for " + ", ".join(f"{n} ({by[n, 'optimal']['status']})" for n in failed) + ".")
     for case in ROBUST_CASES:
+        pts = [r for r in robust if r["case"] == case]
+        shift = [100 * (r["design_omega_rad_s"][0] / r["true_omega_rad_s"][0] - 1) for r in pts]
         limit = TOLERANCE * by[case, "step"]["residual_wave_mm"]
         parts = []
         for s in SHAPERS:
+            values = [r[s] for r in pts]
             band = tolerated_band(robust, case, s, limit)
-            worst = max(r[s] for r in robust if r["case"] == case)
-            parts.append(f"{s} " + (f"{band[0]:.3g}-{band[1]:.3g}" if band else "none") + f" (worst {worst:.3g} mm)")
-        out.append(f"Robustness, {case}: design fill factors keeping the residual below {100 * TOLERANCE:g} % of the "
-                   f"step's ({limit:.3g} mm): " + ", ".join(parts) + ".")
+            parts.append(f"{s} {min(values):.3g}-{max(values):.3g} mm ("
+                         + (f"below {100 * TOLERANCE:g} % of the step's for factors {band[0]:.3g}-{band[1]:.3g})"
+                            if band else f"never below {100 * TOLERANCE:g} % of the step's)"))
+        out.append(f"Robustness, {case}: a fill-depth factor {pts[0]['fill_factor']:.2g}-{pts[-1]['fill_factor']:.2g} "
+                   f"moves the first design frequency by only {min(shift):+.2f} to {max(shift):+.2f} %, so the "
+                   f"residual "
+                   f"on the true spacecraft stays at " + ", ".join(parts) + ".")
     return out
 
 
@@ -312,7 +357,8 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     mode = "quick" if args.quick else "full"
     factors = np.linspace(0.7, 1.3, 5 if args.quick else 25)
-    jobs = [(n, m) for n, m, _ in LAYOUTS if not args.quick or n == "single"]
+    order = ("single", "two-unequal", "two", "four-square", "four-row")  # the likeliest to converge first
+    jobs = sorted(((n, m) for n, m, _ in LAYOUTS if not args.quick or n == "single"), key=lambda j: order.index(j[0]))
     runner = OCPRunner(jobs, OCP_BUDGET_S[mode])
     runner.start()
     try:
@@ -365,7 +411,8 @@ def main(argv: list[str] | None = None) -> int:
 
 # --- output -----------------------------------------------------------------------------------
 
-_KEYS = ("maneuver_time_s", "peak_force_N", "impulse_N_s", "vx_end_mm_s", "residual_wave_mm", "residual_energy_mJ")
+_KEYS = ("maneuver_time_s", "peak_force_N", "impulse_N_s", "vx_end_mm_s", "residual_wave_mm", "residual_wave_y_mm",
+         "residual_energy_mJ")
 
 
 def _csv(rows: list[dict]) -> str:
@@ -383,18 +430,19 @@ def _robust_csv(robust: list[dict]) -> str:
 
 
 def _table(rows: list[dict]) -> str:
-    head = (f"{'layout':<12} {'driver':<11} {'T (s)':>7} {'Fpeak (N)':>9} {'J (N s)':>8} {'vx_end (mm/s)':>13} "
-            f"{'residual (mm)':>13} {'E_res (mJ)':>10} {'/ step':>7}  status")
+    head = (f"{'layout':<12} {'driver':<11} {'T (s)':>7} {'Fpeak (N)':>9} {'imp. (N s)':>10} {'vx_end (mm/s)':>13} "
+            f"{'residual (mm)':>13} {'y wave (mm)':>12} {'E_res (mJ)':>10} {'/ step':>8}  status")
     lines = [head, "-" * len(head)]
     step = {r["layout"]: r["residual_wave_mm"] for r in rows if r["driver"] == "step"}
     for r in rows:
         if r["status"] != "ok":
-            lines.append(f"{r['layout']:<12} {r['driver']:<11} {'-':>7} {'-':>9} {'-':>8} {'-':>13} {'-':>13} "
-                         f"{'-':>10} {'-':>7}  {r['status']}")
+            lines.append(f"{r['layout']:<12} {r['driver']:<11} {'-':>7} {'-':>9} {'-':>10} {'-':>13} {'-':>13} "
+                         f"{'-':>12} {'-':>10} {'-':>8}  {r['status']}")
             continue
         lines.append(f"{r['layout']:<12} {r['driver']:<11} {r['maneuver_time_s']:7.2f} {r['peak_force_N']:9.3f} "
-                     f"{r['impulse_N_s']:8.3f} {r['vx_end_mm_s']:13.3f} {r['residual_wave_mm']:13.4g} "
-                     f"{r['residual_energy_mJ']:10.4g} {r['residual_wave_mm'] / step[r['layout']]:7.3g}  ok")
+                     f"{r['impulse_N_s']:10.3f} {r['vx_end_mm_s']:13.3f} {r['residual_wave_mm']:13.4g} "
+                     f"{r['residual_wave_y_mm']:12.4g} {r['residual_energy_mJ']:10.4g} "
+                     f"{r['residual_wave_mm'] / step[r['layout']]:8.3g}  ok")
     return "\n".join(lines)
 
 
@@ -403,11 +451,13 @@ def _robust_table(robust: list[dict]) -> str:
     lines = [head, "-" * len(head)]
     for r in robust:
         ratio = r["design_omega_rad_s"][0] / r["true_omega_rad_s"][0]
-        lines.append(f"{r['case']:<12} {r['fill_factor']:6.3f} {ratio:14.4f} " + " ".join(f"{r[s]:14.4g}" for s in SHAPERS))
+        lines.append(f"{r['case']:<12} {r['fill_factor']:6.3f} {ratio:14.4f} "
+                     + " ".join(f"{r[s]:14.4g}" for s in SHAPERS))
     return "\n".join(lines)
 
 
-_MARKERS = {"step": "s", "linear-step": "D", "zv": "o", "zvd": "^", "ei": "v", "multi-zvd": "P", "optimal": "*"}
+_MARKERS = {"step": "s", "linear-step": "D", "zv": "o", "zvd": "^", "ei": "v", "multi-zv": "X", "multi-zvd": "P",
+            "optimal": "*"}
 
 
 def _plot_maneuvers(path: pathlib.Path, rows: list[dict], designs: dict[str, dict], results: dict[str, dict]) -> None:
@@ -502,7 +552,11 @@ def _plot_robustness(path: pathlib.Path, robust: list[dict], rows: list[dict]) -
         desc = next(d for n, _, d in LAYOUTS if n == case)
         ax.set_title(f"{case} ({desc})", fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7, loc="lower right", ncol=2)
+        low = min(min(r[s] for r in pts) for s in SHAPERS)
+        ax.set_ylim(low / 3, 3 * by[case, "step"]["residual_wave_mm"])
+        if j == 0:
+            fig.legend(*ax.get_legend_handles_labels(), loc="upper center", ncol=len(SHAPERS) + 3, fontsize=8,
+                       bbox_to_anchor=(0.5, 0.955))
         ax = axes[1, j]
         for k in range(len(pts[0]["design_omega_rad_s"])):
             ratio = [100 * (r["design_omega_rad_s"][k] / r["true_omega_rad_s"][k] - 1) for r in pts]
@@ -513,7 +567,7 @@ def _plot_robustness(path: pathlib.Path, robust: list[dict], rows: list[dict]) -
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle("Shapers designed with a wrong fill depth, applied to the true spacecraft (10 N step, 100 N s)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     io.save_figure(path, fig)
     plt.close(fig)
 
