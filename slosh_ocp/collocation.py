@@ -20,7 +20,7 @@ is ``blockdiag(d2(mu_j^T phi)/dz_j^2)`` with ``mu = (L0 + h L2)^T lambda`` (plus
 time, the column ``dh/dtf blockdiag(dphi/dz_j)^T L2^T lambda``). The per-point derivatives are
 SX Functions with a few hundred nonzeros, mapped over the points: their cost grows with the
 nonzeros, where CasADi's automatic derivatives of the whole NLP colour the mesh and cost about 30x
-more (docs/derivation.md §15).
+more (docs/derivation.md §16).
 """
 from __future__ import annotations
 
