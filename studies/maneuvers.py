@@ -19,8 +19,8 @@ a factor in [0.7, 1.3] (the frequencies move with the fill) and applied to the t
 The optimal maneuvers are solved in worker processes (one at a time while the main process
 simulates, two at a time afterwards), each under a wall-time budget; a solver failure or an
 exceeded budget is reported in the table, not raised. The collocation mesh has 10 intervals per
-shortest retained slosh period over a 15 s horizon (the optimum is ~14 s; the library's default
-sizes the mesh for the ~30 s initial guess, which doubles the NLP and stalls IPOPT).
+shortest retained slosh period over a 15 s horizon (the library's default
+sizes the mesh for the ~30 s initial guess, which doubles the NLP).
 
 Writes ``maneuvers.csv``, ``maneuvers.json``, ``robustness.csv``, ``maneuvers.png`` and
 ``robustness.png`` into ``--out``.
@@ -326,7 +326,7 @@ def conclusions(rows: list[dict], robust: list[dict], designs: dict[str, dict]) 
             f"{n} {by[n, 'optimal']['maneuver_time_s']:.2f} s and {by[n, 'optimal']['residual_wave_mm']:.2g} mm "
             f"(multi-zv {by[n, 'multi-zv']['maneuver_time_s']:.2f} s and "
             f"{by[n, 'multi-zv']['residual_wave_mm']:.2g} mm)"
-            for n in opt) + ", the shortest slosh-free maneuver in the re-simulation.")
+            for n in opt) + ".")
     failed = [n for n in names if by[n, "optimal"]["status"] != "ok"]
     if failed:
         out.append("No optimal maneuver for " + ", ".join(f"{n} ({by[n, 'optimal']['status']})" for n in failed) + ".")
