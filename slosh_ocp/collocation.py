@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 import scipy.sparse
 
-from .spacecraft import Spacecraft
+from .spacecraft import Spacecraft, body_inertia
 
 #: body-acceleration entries of xdot: dv/dt (3:6) and domega/dt (9:12)
 ACCEL_STATES = (3, 4, 5, 9, 10, 11)
@@ -91,11 +91,9 @@ def point_function(sc: Spacecraft, channel: int, scales: Scales) -> ca.Function:
 
 
 def residual_scale(sc: Spacecraft, scales: Scales) -> np.ndarray:
-    """Nominal size of ``mass w_dot`` per row (N, N m): |mass at rest| @ S_w."""
-    f = sc.implicit_dynamics
-    rest = f(np.zeros(sc.nx), np.zeros(6), np.zeros(6), sc.nominal_parameters)[1]
-    mass = np.column_stack([np.array(f(np.zeros(sc.nx), np.zeros(6), e, sc.nominal_parameters)[1] - rest).ravel()
-                            for e in np.eye(6)])
+    """Nominal size of ``mass w_dot`` per row (N, N m): |mass at rest| @ S_w (at rest the
+    displaced-mass terms vanish, leaving the body block plus the liquid's Schur complement)."""
+    mass = np.array(body_inertia(sc.nominal_parameters)) + sc.liquid_schur
     return np.abs(mass) @ scales.accel
 
 
@@ -214,11 +212,12 @@ def transcribe(sc: Spacecraft, channel: int, scales: Scales, intervals: int, tf:
     rate = None if rate_max is None else rate_max / scales.umax
     L1, c0, L0, L2, lbg, ubg = _linear_parts(mesh, h_ref, rate)
 
+    Lh = L0 + h * L2  # how phi enters g
     Phi = ca.vec(phi.map(P)(Z))
-    g = ca.mtimes(L1, w) + c0 + ca.mtimes(L0, Phi) + h * ca.mtimes(L2, Phi)
+    g = ca.mtimes(L1, w) + c0 + ca.mtimes(Lh, Phi)
 
     Bd = _block_diagonal(jac.map(P)(Z), jac.sparsity_out(0), P)
-    J = ca.mtimes(L0, Bd) + h * ca.mtimes(L2, Bd)
+    J = ca.mtimes(Lh, Bd)
     if tf is None:
         J = ca.horzcat(J, h_ref * ca.mtimes(L2, Phi))
     J = L1 + J
@@ -232,7 +231,7 @@ def transcribe(sc: Spacecraft, channel: int, scales: Scales, intervals: int, tf:
     f = effort if tf is not None else w[mesh.tf_index] + effort_weight * effort / tf_ref
 
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
-    Mu = ca.reshape(ca.mtimes(L0.T, lam_g) + h * ca.mtimes(L2.T, lam_g), m, P)
+    Mu = ca.reshape(ca.mtimes(Lh.T, lam_g), m, P)
     H = _block_diagonal(hess.map(P)(Z, Mu), hess.sparsity_out(0), P)
     if tf is None:
         column = h_ref * ca.mtimes(Bd.T, ca.mtimes(L2.T, lam_g))

@@ -168,12 +168,13 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
     fixed = end_conditions(sc, man)
     rows = np.array(sorted(fixed))
     d = np.array([fixed[i] for i in rows])
+    reach = np.linalg.pinv(gramian[np.ix_(rows, rows)], rcond=1e-12)  # nu = reach @ target
     step_back = scipy.linalg.expm(A.T * tf / intervals)
     t = tf / intervals * np.arange(intervals + 1)
 
     def driver(target: np.ndarray) -> Driver:
         y = np.zeros(n)
-        y[rows] = np.linalg.lstsq(gramian[np.ix_(rows, rows)], target, rcond=1e-12)[0]
+        y[rows] = reach @ target
         values = np.zeros((intervals + 2, 6))
         for k in range(intervals, -1, -1):  # u(t_k) = b^T exp(A^T (tf - t_k)) C^T nu
             values[k, man.channel] = b @ y
@@ -254,8 +255,7 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
     ch = man.channel
     # Initial point and scaling: the guess simulated at the collocation points.
     traj = simulate_rk4(sc, guess, tf_ref, tf_ref / (2 * K))
-    u_points = guess.at(traj.t)
-    u_points[-1] = guess.at(np.array([np.nextafter(tf_ref, 0.0)]))[0]  # before the drop at tf
+    u_points = traj.u  # from the right at each point, the last from the left (before the drop at tf)
     accel = np.array(sc.dynamics.map(traj.t.size)(traj.x.T, u_points.T, sc.nominal_parameters)).T[:, ACCEL_STATES]
     scales = Scales(_scale(traj.x, _state_groups(sc)), _scale(accel, [[0, 1, 2], [3, 4, 5]]), man.umax)
     options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
