@@ -9,7 +9,7 @@ velocity change along x with |Fx| <= 10 N and a slosh-free end:
   and IPOPT), the seconds IPOPT spent in our constraint Jacobian and Lagrangian Hessian callbacks
   (the rest is IPOPT's own work, mostly the sparse KKT factorisations), and the initial guess;
 * the honest check: ``slosh_ocp.maneuver.verify`` (CVODES re-simulation): the residual wall wave
-  after the driver ends and the achieved vx minus 0.05 m/s.
+  after the driver ends and the achieved mass-centre velocity minus 0.05 m/s.
 
 Each solve runs in its own spawned child (which builds its own spacecraft; the build is not
 timed) with a wall-clock limit (``--limit``, default 120 s); a solve over it is killed and shown
@@ -55,7 +55,7 @@ def _child(conn, intervals: int, tf) -> None:
     conn.send({"ok": True, "status": sol.status, "iterations": sol.iterations, "solve_time_s": sol.solve_time_s,
                "tf": sol.tf, "objective": sol.objective, "guess": sol.guess, "timings": sol.timings, "nx": sc.nx})
     v = verify(sc, sol.driver)
-    conn.send({"residual_wave_max_m": v.residual_wave_max_m, "dv_error": float(v.final_state[3]) - DV})
+    conn.send({"residual_wave_max_m": v.residual_wave_max_m, "dv_error": float(v.mass_centre_velocity_m_s[0]) - DV})
 
 
 def run_one(intervals: int, tf, limit: float) -> dict:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 
@@ -85,6 +86,12 @@ def _parser() -> argparse.ArgumentParser:
     horizon.add_argument("--tf", type=float, help="fixed final time (s): minimum control effort")
     horizon.add_argument("--min-time", action="store_true", help="minimum final time")
     ocp.add_argument("--rate-max", type=float, help="bound on the input rate (N/s or N m/s)")
+    ocp.add_argument("--end", default="slosh-free", help="slosh-free (every slosh state zero, default) or free "
+                     "(the slosh left is priced by --energy-weight)")
+    ocp.add_argument("--time-weight", type=float, help="cost per second of maneuver time (default 1 with --min-time)")
+    ocp.add_argument("--effort-weight", type=float,
+                     help="cost per unit of int (u/umax)^2 dt, s (default 1 with --tf, 1e-4 with --min-time)")
+    ocp.add_argument("--energy-weight", type=float, help="cost per joule of slosh energy left at the end, s/J (default 0)")
     ocp.add_argument("--intervals", type=int, help="mesh intervals (default: 10 per shortest slosh period)")
     ocp.add_argument("--out", required=True, help="output folder (driver.csv, timeseries.csv, summary.json, plots)")
     ocp.add_argument("--json", action="store_true", help="print summary.json")
@@ -347,12 +354,15 @@ def _run_shape(args: argparse.Namespace) -> int:
 
 
 def _run_ocp(args: argparse.Namespace) -> int:
-    from .ocp import Maneuver, solve
+    from .ocp import Maneuver, default_objective, solve
     from .spacecraft import Spacecraft
 
+    tf = None if args.min_time else args.tf
+    given = {name: getattr(args, f"{name}_weight") for name in ("time", "effort", "energy")
+             if getattr(args, f"{name}_weight") is not None}
     try:
-        man = Maneuver(args.maneuver, args.axis, args.amount, args.fmax, None if args.min_time else args.tf,
-                       args.rate_max)
+        man = Maneuver(args.maneuver, args.axis, args.amount, args.fmax, tf, args.rate_max, args.end,
+                       dataclasses.replace(default_objective(tf), **given))
     except ValueError as exc:
         raise OptionError("ocp", " ".join(f"{k}={v}" for k, v in (("maneuver", args.maneuver), ("axis", args.axis))),
                           str(exc)) from None
@@ -362,7 +372,8 @@ def _run_ocp(args: argparse.Namespace) -> int:
     sc = Spacecraft(load_config(args.config))
     result = solve(sc, man, args.intervals)
     doc = {"config": sc.config.source, "maneuver": args.maneuver, "amount": args.amount, "axis": args.axis,
-           "bound": args.fmax, "final_time": "minimum" if args.min_time else "fixed",
+           "bound": args.fmax, "final_time": "minimum" if args.min_time else "fixed", "end": man.end,
+           "objective_weights": dataclasses.asdict(man.weights),
            "solver": {"status": result.status, "iterations": result.iterations, "seconds": result.solve_time_s,
                       "intervals": result.intervals, "objective": result.objective, "tf_s": result.tf,
                       "initial_guess": result.guess}}

@@ -46,6 +46,25 @@ class Scales:
 
 
 @dataclass(frozen=True)
+class Objective:
+    """Weights of the cost ``time tf + effort int_0^tf (u / u_max)^2 dt + energy E(tf)``: the
+    maneuver time (s), the control effort (s) and the slosh energy left at the end (J; the weight
+    is then in s/J). All >= 0."""
+
+    time: float = 0.0
+    effort: float = 1.0
+    energy: float = 0.0
+
+
+@dataclass(frozen=True)
+class Terminal:
+    """A nonlinear end condition ``function(x(tf)) = target`` (x physical; outputs scaled to O(1))."""
+
+    function: ca.Function
+    target: np.ndarray
+
+
+@dataclass(frozen=True)
 class Mesh:
     """Index bookkeeping of the decision vector ``w = [z_0, ..., z_2K, (tf / tf_ref)]``."""
 
@@ -187,13 +206,14 @@ def _block_diagonal(mapped: ca.MX, block: ca.Sparsity, count: int) -> ca.MX:
 
 
 def transcribe(sc: Spacecraft, channel: int, scales: Scales, intervals: int, tf: float | None,
-               tf_ref: float, rate_max: float | None, effort_weight: float,
-               ipopt_options: dict) -> Transcription:
+               tf_ref: float, rate_max: float | None, objective: Objective, ipopt_options: dict,
+               energy_matrix: np.ndarray | None = None, terminal: Terminal | None = None) -> Transcription:
     """Build the Hermite–Simpson NLP of a maneuver on input ``channel`` (0..5).
 
-    Fixed ``tf`` (s): the objective is the control effort int (u / u_max)^2 dt. ``tf`` None: the
-    final time is the variable ``tf_ref * w[-1]`` and the objective ``tf / tf_ref +
-    effort_weight * effort / tf_ref``. Boundary conditions are left to the variable bounds.
+    ``tf`` (s) fixed, or None: the final time is the variable ``tf_ref * w[-1]`` and the cost is
+    divided by ``tf_ref``. The slosh energy at the end is ``0.5 x^T energy_matrix x`` (J), needed
+    when ``objective.energy`` > 0. Boundary conditions on the states are left to the variable
+    bounds; ``terminal`` adds a nonlinear end condition as constraint rows after the others.
     """
     mesh = Mesh(sc.nx, intervals, tf is None)
     P, nz, m = mesh.points, mesh.block, sc.nx + 6
@@ -227,16 +247,28 @@ def transcribe(sc: Spacecraft, channel: int, scales: Scales, intervals: int, tf:
     weights[[0, -1]] = 1 / 6
     weights[1::2] = 4 / 6
     us = w[[mesh.input(j) for j in range(P)]]
-    effort = h * ca.dot(ca.DM(weights), us**2)
-    f = effort if tf is not None else w[mesh.tf_index] + effort_weight * effort / tf_ref
+    f = objective.effort * h * ca.dot(ca.DM(weights), us**2)
+    end = mesh.state(P - 1, 0)
+    x_end = ca.DM(scales.state) * w[end:end + sc.nx]
+    if objective.energy > 0:
+        f += objective.energy * 0.5 * ca.bilin(ca.DM(energy_matrix), x_end, x_end)
+    if tf is None:
+        f = (objective.time * tf_ref * w[mesh.tf_index] + f) / tf_ref
+    if terminal is not None:
+        psi = terminal.function(x_end)
+        g, J = ca.vertcat(g, psi), ca.vertcat(J, ca.jacobian(psi, w))
+        lbg, ubg = np.append(lbg, terminal.target), np.append(ubg, terminal.target)
 
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", g.shape[0])
-    Mu = ca.reshape(ca.mtimes(Lh.T, lam_g), m, P)
+    lam_path = lam_g[:Lh.shape[0]]  # the multipliers of the collocation rows
+    Mu = ca.reshape(ca.mtimes(Lh.T, lam_path), m, P)
     H = _block_diagonal(hess.map(P)(Z, Mu), hess.sparsity_out(0), P)
     if tf is None:
-        column = h_ref * ca.mtimes(Bd.T, ca.mtimes(L2.T, lam_g))
+        column = h_ref * ca.mtimes(Bd.T, ca.mtimes(L2.T, lam_path))
         H = ca.vertcat(ca.horzcat(H, column), ca.MX(1, mesh.size))
     H = H + lam_f * ca.triu(ca.hessian(f, w)[0])
+    if terminal is not None:
+        H = H + ca.triu(ca.hessian(ca.dot(lam_g[Lh.shape[0]:], psi), w)[0])
 
     jacobian = ca.Function("nlp_jac_g", [w, p], [g, J], ["x", "p"], ["g", "jac_g_x"])
     hessian = ca.Function("nlp_hess_l", [w, p, lam_f, lam_g], [H], ["x", "p", "lam_f", "lam_g"],

@@ -24,6 +24,7 @@ class Verification:
     residual_slosh_energy_J: float
     peak_force_N: float
     final_state: np.ndarray  #: at the end of the driver
+    mass_centre_velocity_m_s: np.ndarray  #: inertial momentum / total mass at the end (3,)
 
     def summary(self) -> dict[str, Any]:
         return {
@@ -31,20 +32,29 @@ class Verification:
             "residual_wave_max_m": self.residual_wave_max_m,
             "residual_slosh_energy_J": self.residual_slosh_energy_J,
             "peak_force_N": self.peak_force_N,
+            "mass_centre_velocity_m_s": self.mass_centre_velocity_m_s.tolist(),
+            "body_rate_rad_s": self.final_state[9:12].tolist(),
         }
+
+
+def slosh_energy_matrix(sc: Spacecraft) -> np.ndarray:
+    """Q (nx x nx) with slosh energy ``0.5 x^T Q x`` (J): the kinetic and potential energy of the
+    slosh coordinates alone, body at rest (each tank's kappa-weighted kinetic and stiffness Grams
+    on its potential coefficients a and wave coefficients c)."""
+    Q = np.zeros((sc.nx, sc.nx))
+    N = sc.modes
+    for i, blocks in enumerate(sc.tanks):
+        start = sc.tank_slice(i).start
+        a = np.concatenate([np.arange(0, N), np.arange(2 * N, 3 * N), np.arange(4 * N, 5 * N)]) + start
+        c = a + N
+        Q[np.ix_(a, a)] = blocks.kappa[:, None] * blocks.kinetic
+        Q[np.ix_(c, c)] = blocks.kappa[:, None] * blocks.stiffness
+    return Q
 
 
 def slosh_energy(sc: Spacecraft, x: np.ndarray) -> float:
     """Kinetic plus potential energy of the slosh coordinates alone (J), body at rest."""
-    total = 0.0
-    N = sc.modes
-    for i, blocks in enumerate(sc.tanks):
-        z = x[sc.tank_slice(i)]
-        a = np.concatenate([z[0:N], z[2 * N:3 * N], z[4 * N:5 * N]])
-        c = np.concatenate([z[N:2 * N], z[3 * N:4 * N], z[5 * N:6 * N]])
-        total += 0.5 * a @ (blocks.kappa[:, None] * blocks.kinetic) @ a
-        total += 0.5 * c @ (blocks.kappa[:, None] * blocks.stiffness) @ c
-    return float(total)
+    return float(0.5 * x @ slosh_energy_matrix(sc) @ x)
 
 
 def coast_time(sc: Spacecraft) -> float:
@@ -65,7 +75,10 @@ def verify(sc: Spacecraft, driver: Driver, dt: float = 0.05, coast: float | None
     residual = float(np.abs(traj.y[np.ix_(after, waves)]).max())
     k_end = int(np.searchsorted(times, end))
     peak = float(np.abs(driver.values[:, :3]).max()) if driver.values.size else 0.0
-    return Verification(traj, float(end), residual, slosh_energy(sc, traj.x[k_end]), peak, traj.x[k_end])
+    final = traj.x[k_end]
+    momentum = np.array(sc.invariants(final, sc.nominal_parameters)[1]).ravel()
+    return Verification(traj, float(end), residual, slosh_energy(sc, final), peak, final,
+                        momentum / (sc.config.mass_kg + sc.liquid_mass_kg))
 
 
 def write_maneuver(out_dir, v: Verification, driver: Driver, doc: dict[str, Any], title: str) -> dict[str, Any]:

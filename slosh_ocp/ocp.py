@@ -6,9 +6,13 @@ change, a torque for a slew) is piecewise linear between the nodes: exactly what
 and the re-simulation use, and what Hermite–Simpson integrates to fourth order.
 
 Problems: ``dv`` (velocity change along a body axis, |F| <= Fmax) and ``slew`` (rest-to-rest
-rotation about a body axis, |M| <= Mmax), each with a slosh-free end (every slosh state zero),
-either a fixed final time (minimum control effort) or minimum time (plus a 1e-4 effort
-regularisation), and an optional bound on the input rate.
+rotation about a body axis, |M| <= Mmax), with a fixed or a free final time and an optional bound
+on the input rate. The cost is a weighted sum the user chooses (:class:`Objective`): maneuver time,
+control effort and the slosh energy left at the end. The end is either slosh-free (every slosh
+state zero, the body state met exactly) or free, with the slosh left to the energy weight; a free
+end meets the maneuver in the whole vehicle's momentum (body and liquid), which is what the
+vehicle keeps once the maneuver ends. Defaults: effort for a fixed final time; time plus a 1e-4
+effort regularisation for minimum time.
 
 Initial point: for a fixed final time, the minimum-energy input of the model linearised about
 rest (controllability Gramian), aimed twice at the nonlinear model's end state, so IPOPT starts
@@ -18,22 +22,29 @@ their magnitudes along the guess, the input by its bound, the final time by the 
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 import scipy.linalg
 
 from .drivers import AXES, Driver, combine, step
 from .shaping import zvd
-from .collocation import ACCEL_STATES, Mesh, Scales, transcribe
+from .collocation import ACCEL_STATES, Mesh, Objective, Scales, Terminal, transcribe
+from .maneuver import slosh_energy_matrix
 from .simulate import simulate_rk4
 from .spacecraft import Spacecraft
 
 KINDS = ("dv", "slew")
-#: Mesh intervals per shortest retained slosh period (the issue's minimum).
-INTERVALS_PER_PERIOD = 10
+#: End conditions: every slosh state zero, or the slosh left to the energy weight.
+ENDS = ("slosh-free", "free")
+#: Mesh intervals per shortest retained slosh period: twice the issue's minimum of 10, since the
+#: re-simulated residual wave falls as h^4 (one tank, N = 3, dv 0.05 m/s in 20 s: 4.0e-6 m at 10,
+#: 2.5e-7 m at 20, 1.6e-8 m at 40).
+INTERVALS_PER_PERIOD = 20
 #: Weight of the control effort in the minimum-time objective (regularises bang-bang arcs).
 MIN_TIME_EFFORT_WEIGHT = 1e-4
 #: IPOPT statuses accepted (the re-simulation, not the NLP, then judges the maneuver).
@@ -48,10 +59,18 @@ class OCPError(RuntimeError):
         self.status = status
 
 
+def default_objective(tf: float | None) -> Objective:
+    """Control effort for a fixed final time ``tf`` (s); for a free one (None), time plus a small
+    effort regularisation."""
+    return Objective(effort=1.0) if tf is not None else Objective(time=1.0, effort=MIN_TIME_EFFORT_WEIGHT)
+
+
 @dataclass(frozen=True)
 class Maneuver:
     """What to do: ``kind`` "dv" (``amount`` m/s along ``axis``) or "slew" (``amount`` rad about
-    ``axis``); ``umax`` N or N m; ``tf`` s (None: minimum time); ``rate_max`` N/s or N m/s."""
+    ``axis``); ``umax`` N or N m; ``tf`` s (None: free final time); ``rate_max`` N/s or N m/s;
+    ``end`` one of :data:`ENDS`; ``objective`` the cost weights (None: the defaults, effort for a
+    fixed ``tf``, time with a 1e-4 effort regularisation for a free one)."""
 
     kind: str
     axis: str
@@ -59,6 +78,8 @@ class Maneuver:
     umax: float
     tf: float | None = None
     rate_max: float | None = None
+    end: str = "slosh-free"
+    objective: Objective | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -76,10 +97,29 @@ class Maneuver:
             raise ValueError(f"--tf = {self.tf!r}: must be a finite number > 0 (s)")
         if self.rate_max is not None and not (math.isfinite(self.rate_max) and self.rate_max > 0):
             raise ValueError(f"--rate-max = {self.rate_max!r}: must be a finite number > 0")
+        if self.end not in ENDS:
+            raise ValueError(f"--end = {self.end!r}: must be one of {', '.join(ENDS)}")
+        weights = self.weights
+        for name in ("time", "effort", "energy"):
+            value = getattr(weights, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"--{name}-weight = {value!r}: must be a finite number >= 0")
+        if self.tf is not None and weights.time > 0:
+            raise ValueError(f"--time-weight = {weights.time!r}: the maneuver time is a cost only with "
+                             "--min-time (a free final time); with --tf it must be 0")
+        if self.tf is None and weights.time == 0:
+            raise ValueError("--time-weight = 0: with --min-time the time weight must be > 0")
+        if self.tf is not None and weights.effort == 0 and weights.energy == 0:
+            raise ValueError("--effort-weight = 0 and --energy-weight = 0: with --tf at least one must be > 0")
 
     @property
     def channel(self) -> int:
         return AXES[self.axis] + (3 if self.kind == "slew" else 0)
+
+    @property
+    def weights(self) -> Objective:
+        """The cost weights, defaults resolved."""
+        return self.objective if self.objective is not None else default_objective(self.tf)
 
 
 @dataclass(frozen=True)
@@ -115,6 +155,12 @@ def _first_mode(sc: Spacecraft) -> float:
     return min(t.model.lateral.omega[0] for t in sc.tanks)
 
 
+def _axis_inertia(sc: Spacecraft, axis: str) -> float:
+    """Moment of inertia about a body axis through o, liquid frozen (kg m^2)."""
+    k = AXES[axis]
+    return float(np.asarray(sc.config.inertia_kg_m2)[k, k]) + float(sc.liquid_frozen[3 + k, 3 + k])
+
+
 def guess_driver(sc: Spacecraft, man: Maneuver) -> Driver:
     """A ZVD-shaped driver at half the bound achieving the maneuver (rigid-body estimate)."""
     shaper = zvd(_first_mode(sc))
@@ -122,8 +168,7 @@ def guess_driver(sc: Spacecraft, man: Maneuver) -> Driver:
         level = 0.5 * man.umax * math.copysign(1.0, man.amount)
         pulse = (sc.config.mass_kg + sc.liquid_mass_kg) * abs(man.amount) / (0.5 * man.umax)
         return shaper.apply(step(level, pulse, man.axis))
-    J = float(np.asarray(sc.config.inertia_kg_m2)[AXES[man.axis], AXES[man.axis]]) + sc.liquid_frozen[
-        3 + AXES[man.axis], 3 + AXES[man.axis]]
+    J = _axis_inertia(sc, man.axis)
     half = math.sqrt(abs(man.amount) * J / (0.5 * man.umax))  # bang-bang at half the bound
     level = 0.5 * man.umax * math.copysign(1.0, man.amount)
     axis = "m" + man.axis
@@ -135,20 +180,56 @@ def guess_driver(sc: Spacecraft, man: Maneuver) -> Driver:
 
 
 def end_conditions(sc: Spacecraft, man: Maneuver) -> dict[int, float]:
-    """State index -> value at the end: every slosh state zero and the maneuver done."""
+    """State index -> value at the end: a slew's attitude; for a slosh-free end also every slosh
+    state zero and, for a slew, the body at rest. (The dv itself is :func:`terminal_condition`.)"""
     fixed: dict[int, float] = {}
+    if man.kind == "slew":
+        sigma = np.zeros(3)
+        sigma[AXES[man.axis]] = math.tan(man.amount / 4.0)
+        fixed.update({6 + n: sigma[n] for n in range(3)})
+    if man.end == "free":
+        return fixed
     for i in range(len(sc.tanks)):
         sl = sc.tank_slice(i)
         fixed.update({n: 0.0 for n in range(sl.start, sl.stop)})
-    k = AXES[man.axis]
-    if man.kind == "dv":
-        fixed[3 + k] = man.amount
-    else:
-        sigma = np.zeros(3)
-        sigma[k] = math.tan(man.amount / 4.0)
-        fixed.update({6 + n: sigma[n] for n in range(3)})
+    if man.kind == "slew":
         fixed.update({9 + n: 0.0 for n in range(3)})
     return fixed
+
+
+def terminal_condition(sc: Spacecraft, man: Maneuver, tf_ref: float) -> Terminal | None:
+    """The end condition on the whole vehicle (body and liquid), scaled to O(1).
+
+    dv: the inertial momentum along the axis is (m0 + m_L) * amount, i.e. the velocity change of
+    the vehicle's mass centre. (The body velocity at o differs from it by the rotation a force off
+    the mass centre cannot help leaving, and, for a free end, by the slosh left over.) Slew with a
+    free end: the angular momentum is zero (a torque leaves the total linear momentum zero, so it
+    is the same about every point), scaled by the axis inertia times the mean rate amount / tf_ref.
+    A slosh-free slew needs none: the body at rest with the liquid at rest has no momentum.
+    """
+    if man.kind == "slew" and man.end == "slosh-free":
+        return None
+    x = ca.SX.sym("x", sc.nx)
+    invariants = sc.invariants(x, sc.nominal_parameters)
+    if man.kind == "dv":
+        total = sc.config.mass_kg + sc.liquid_mass_kg
+        value = invariants[1][AXES[man.axis]] / (total * abs(man.amount))
+        return Terminal(ca.Function("momentum", [x], [value]), np.array([math.copysign(1.0, man.amount)]))
+    nominal = _axis_inertia(sc, man.axis) * abs(man.amount) / tf_ref
+    return Terminal(ca.Function("angular_momentum", [x], [invariants[2] / nominal]), np.zeros(3))
+
+
+def _end_map(sc: Spacecraft, man: Maneuver, tf_ref: float) -> tuple[ca.Function, np.ndarray]:
+    """Every end condition of the maneuver as one map ``e(x(tf)) = d``: the fixed states, then the
+    terminal condition."""
+    fixed, terminal = end_conditions(sc, man), terminal_condition(sc, man, tf_ref)
+    x = ca.SX.sym("x", sc.nx)
+    rows = sorted(fixed)
+    parts, d = [x[rows]], [fixed[i] for i in rows]
+    if terminal is not None:
+        parts.append(terminal.function(x))
+        d += terminal.target.tolist()
+    return ca.Function("end", [x], [ca.vertcat(*parts)]), np.array(d)
 
 
 def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: int) -> Driver | None:
@@ -156,25 +237,25 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
     at ``tf`` (s), piecewise linear through the mesh nodes; None if it exceeds the bound.
 
     With the finite-horizon controllability Gramian W (Van Loan's exponential) and the end
-    conditions C x(tf) = d, u(t) = b^T exp(A^T (tf - t)) C^T nu with (C W C^T) nu = d (least
-    squares: modes the input cannot reach by symmetry stay at zero). Near-optimal for a fixed-time
-    maneuver of the nonlinear model, so IPOPT starts next to its answer.
+    conditions linearised about rest, C x(tf) = d (:func:`_end_map`), the input is
+    u(t) = b^T exp(A^T (tf - t)) C^T nu with (C W C^T) nu = d (least squares: modes the input
+    cannot reach by symmetry stay at zero). Near-optimal for a fixed-time maneuver of the
+    nonlinear model, so IPOPT starts next to its answer.
     """
     A, B = (np.array(m) for m in sc.jacobians(sc.rest_state(), np.zeros(6), sc.nominal_parameters))
     b = B[:, man.channel]
     n = A.shape[0]
     van_loan = scipy.linalg.expm(np.block([[-A, np.outer(b, b)], [np.zeros((n, n)), A.T]]) * tf)
     gramian = van_loan[n:, n:].T @ van_loan[:n, n:]
-    fixed = end_conditions(sc, man)
-    rows = np.array(sorted(fixed))
-    d = np.array([fixed[i] for i in rows])
-    reach = np.linalg.pinv(gramian[np.ix_(rows, rows)], rcond=1e-12)  # nu = reach @ target
+    end_map, d = _end_map(sc, dataclasses.replace(man, end="slosh-free"), tf)
+    x = ca.SX.sym("x", n)
+    C = np.array(ca.Function("C", [x], [ca.jacobian(end_map(x), x)])(sc.rest_state()))
+    reach = C.T @ np.linalg.pinv(C @ gramian @ C.T, rcond=1e-12)  # C^T nu = reach @ target
     step_back = scipy.linalg.expm(A.T * tf / intervals)
     t = tf / intervals * np.arange(intervals + 1)
 
     def driver(target: np.ndarray) -> Driver:
-        y = np.zeros(n)
-        y[rows] = reach @ target
+        y = reach @ target
         values = np.zeros((intervals + 2, 6))
         for k in range(intervals, -1, -1):  # u(t_k) = b^T exp(A^T (tf - t_k)) C^T nu
             values[k, man.channel] = b @ y
@@ -187,9 +268,8 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
         if not np.all(np.isfinite(guess.values)) or np.abs(guess.values).max() > 0.95 * man.umax:
             return None
         end = simulate_rk4(sc, guess, tf, tf / (2 * intervals)).x[-1]
-        target -= end[rows] - d
+        target -= np.array(end_map(end)).ravel() - d
     return driver(target)
-
 
 #: Newton corrections of the minimum-energy guess's aim on the nonlinear model.
 CORRECTIONS = 2
@@ -262,7 +342,8 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
                "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-10}
     if near is not None:  # start next to the answer: a small barrier parameter from the outset
         options["ipopt.mu_init"] = 1e-4
-    nlp = transcribe(sc, ch, scales, K, man.tf, tf_ref, man.rate_max, MIN_TIME_EFFORT_WEIGHT, options)
+    nlp = transcribe(sc, ch, scales, K, man.tf, tf_ref, man.rate_max, man.weights, options,
+                     slosh_energy_matrix(sc), terminal_condition(sc, man, tf_ref))
     mesh = nlp.mesh
     w0 = np.hstack([traj.x / scales.state, accel / scales.accel, u_points[:, ch:ch + 1] / man.umax]).ravel()
     lbx, ubx = _bounds(sc, man, mesh, scales)
@@ -281,6 +362,7 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
     values[:-1, ch] = man.umax * blocks[0::2, -1]
     end = Driver("optimal", np.append(t, t[-1]), values)  # drops to zero at tf
     timings = {key[len("t_wall_"):]: float(value) for key, value in stats.items() if key.startswith("t_wall_nlp")}
-    return OCPSolution(end, tf_value, float(result["f"]), status, int(stats["iter_count"]),
+    objective = float(result["f"]) * (tf_ref if mesh.free_time else 1.0)  # back to seconds
+    return OCPSolution(end, tf_value, objective, status, int(stats["iter_count"]),
                        time.perf_counter() - start, K, t, (blocks[0::2, :sc.nx] * scales.state).T,
                        "minimum-energy" if near is not None else "shaped", timings)

@@ -128,6 +128,7 @@ def measured(sc: Spacecraft, driver: drivers.Driver) -> dict:
 
     return {"maneuver_time_s": v.maneuver_time_s, "peak_force_N": v.peak_force_N,
             "impulse_N_s": float(driver.impulse()[0]), "vx_end_mm_s": 1e3 * float(v.final_state[3]),
+            "v_cm_mm_s": 1e3 * float(v.mass_centre_velocity_m_s[0]),
             "residual_wave_mm": 1e3 * v.residual_wave_max_m, "residual_wave_y_mm": residual("_y"),
             "residual_energy_mJ": 1e3 * v.residual_slosh_energy_J, "knots": int(driver.times.size)}
 
@@ -293,7 +294,9 @@ def conclusions(rows: list[dict], robust: list[dict], designs: dict[str, dict]) 
 
     quiet = [dv_error(r) for r in ok if r["driver"] not in ("step", "linear-step")]
     loud = [dv_error(r) for r in ok if r["driver"] in ("step", "linear-step")]
-    out.append(f"Same Delta-v: every verified driver has impulse {min(impulses):.4f}-{max(impulses):.4f} N s; the body "
+    cm = [100 * abs(r["v_cm_mm_s"] / designs[r["layout"]]["dv_mm_s"] - 1.0) for r in ok]
+    out.append(f"Same Delta-v: every verified driver has impulse {min(impulses):.4f}-{max(impulses):.4f} N s and "
+               f"gives the vehicle's mass centre the demanded velocity to {max(cm):.2g} %; the body "
                f"velocity vx at the end of every shaped and optimal driver is within {max(quiet):.2f} % of "
                f"100 N s / (m0 + m_L), while the step and linear-step end {min(loud):.2f}-{max(loud):.2f} % off "
                f"(part of the momentum is still in the sloshing liquid).")
@@ -411,8 +414,8 @@ def main(argv: list[str] | None = None) -> int:
 
 # --- output -----------------------------------------------------------------------------------
 
-_KEYS = ("maneuver_time_s", "peak_force_N", "impulse_N_s", "vx_end_mm_s", "residual_wave_mm", "residual_wave_y_mm",
-         "residual_energy_mJ")
+_KEYS = ("maneuver_time_s", "peak_force_N", "impulse_N_s", "vx_end_mm_s", "v_cm_mm_s", "residual_wave_mm",
+         "residual_wave_y_mm", "residual_energy_mJ")
 
 
 def _csv(rows: list[dict]) -> str:

@@ -9,12 +9,12 @@ import pytest
 
 from conftest import MODELS, spacecraft_document, tank_entry
 from slosh_ocp.cli import main
-from slosh_ocp.collocation import Scales, transcribe
+from slosh_ocp.collocation import Objective, Scales, transcribe
 from slosh_ocp.config import load_config, parse_config
 from slosh_ocp.drivers import step
 from slosh_ocp.linear import linearize
-from slosh_ocp.maneuver import verify
-from slosh_ocp.ocp import Maneuver, OCPError, solve
+from slosh_ocp.maneuver import slosh_energy, slosh_energy_matrix, verify
+from slosh_ocp.ocp import Maneuver, OCPError, solve, terminal_condition
 from slosh_ocp.shaping import zv, zvd
 from slosh_ocp.spacecraft import Spacecraft
 
@@ -44,7 +44,7 @@ def test_zv_shaped_step_leaves_almost_no_slosh(single):
 def test_optimal_dv_is_achieved_slosh_free_and_not_slower_than_zvd(single, minimum_time):
     sc = single[0]
     v = verify(sc, minimum_time.driver)
-    assert v.final_state[3] == pytest.approx(0.05, rel=1e-6)
+    assert v.mass_centre_velocity_m_s[0] == pytest.approx(0.05, rel=1e-6)
     assert v.residual_wave_max_m < 1e-6
     total = sc.config.mass_kg + sc.liquid_mass_kg
     first = min(t.model.lateral.omega[0] for t in sc.tanks)
@@ -83,7 +83,10 @@ def test_hand_assembled_derivatives_equal_casadi_ad(tf):
     sc = Spacecraft(parse_config(doc))
     rng = np.random.default_rng(7)
     scales = Scales(rng.uniform(0.5, 2.0, sc.nx), rng.uniform(0.5, 2.0, 6), 3.0)
-    nlp = transcribe(sc, 4, scales, 3, tf, 4.0, 2.0, 1e-4, {"print_time": False})
+    objective = Objective(time=0.0 if tf else 1.0, effort=1e-4, energy=3.0)
+    Q = rng.normal(size=(sc.nx, sc.nx))
+    nlp = transcribe(sc, 4, scales, 3, tf, 4.0, 2.0, objective, {"print_time": False}, Q @ Q.T,
+                     terminal_condition(sc, Maneuver("slew", "y", 0.1, 3.0, tf, end="free"), 4.0))
     w, lam_f, lam_g = ca.MX.sym("w", nlp.mesh.size), ca.MX.sym("lf"), ca.MX.sym("lg", nlp.lbg.size)
     g = nlp.jacobian(w, [])[0]
     f = nlp.solver.get_function("nlp_f")(w, [])
@@ -99,6 +102,69 @@ def test_hand_assembled_derivatives_equal_casadi_ad(tf):
         H_hand = np.array(ca.densify(nlp.hessian(w0, [], lf, lg)))
         assert np.abs(J_hand - J_auto).max() <= 1e-10 * np.abs(J_auto).max()
         assert np.abs(H_hand - H_auto).max() <= 1e-10 * np.abs(H_auto).max()
+
+
+def test_slosh_energy_is_the_models_energy_with_the_body_at_rest(single):
+    """The quadratic form priced at the end equals the coupled model's energy invariant when the
+    body is at rest (the slosh coordinates alone), for any slosh state."""
+    sc = single[0]
+    x = np.zeros(sc.nx)
+    x[12:] = np.random.default_rng(3).normal(0.0, 1e-2, sc.nx - 12)
+    invariant = float(sc.invariants(x, sc.nominal_parameters)[3])
+    assert slosh_energy(sc, x) == pytest.approx(invariant, rel=1e-12)
+    Q = slosh_energy_matrix(sc)
+    assert np.allclose(Q, Q.T) and np.linalg.eigvalsh(Q).min() > -1e-12
+
+
+def test_free_end_without_slosh_price_is_the_rigid_body_optimum():
+    """Free end, effort only, no rotation (huge inertia): the least-effort way to give the vehicle's
+    momentum (m0 + m_L) dv in tf is the constant force (m0 + m_L) dv / tf (Cauchy-Schwarz)."""
+    doc = spacecraft_document([tank_entry("c", 0.6, 0.694, [0, 0, 0], "flat")], modes=3, inertia=(1e9, 1e9, 1e9))
+    sc = Spacecraft(parse_config(doc))
+    sol = solve(sc, Maneuver("dv", "x", 0.05, 10.0, 20.0, end="free"))
+    force = (sc.config.mass_kg + sc.liquid_mass_kg) * 0.05 / 20.0
+    assert np.abs(sol.driver.values[:-1, 0] - force).max() < 1e-6 * force
+    assert sol.objective == pytest.approx((force / 10.0) ** 2 * 20.0, rel=1e-8)
+    v = verify(sc, sol.driver)
+    assert v.mass_centre_velocity_m_s[0] == pytest.approx(0.05, rel=1e-6)
+    assert v.residual_wave_max_m > 1e-3  # the unpriced slosh is left: a constant push of 20 s
+
+
+def test_pricing_end_slosh_energy_trades_effort_for_less_slosh(single):
+    """Weighted sum: as the energy weight grows, the re-simulated slosh energy left falls and the
+    effort rises, never above the slosh-free optimum's effort (the free end is its relaxation),
+    which it approaches."""
+    sc = single[0]
+    strict = solve(sc, Maneuver("dv", "x", 0.05, 10.0, 20.0))
+    efforts, energies = [], []
+    for weight in (1e1, 1e3, 1e5):
+        sol = solve(sc, Maneuver("dv", "x", 0.05, 10.0, 20.0, end="free", objective=Objective(energy=weight)))
+        v = verify(sc, sol.driver)
+        assert v.mass_centre_velocity_m_s[0] == pytest.approx(0.05, rel=1e-6)
+        efforts.append(sol.objective - weight * v.residual_slosh_energy_J)
+        energies.append(v.residual_slosh_energy_J)
+        assert sol.objective <= strict.objective * (1 + 1e-9)
+    assert energies[0] > energies[1] > energies[2]
+    assert efforts[0] < efforts[1] < efforts[2] <= strict.objective * (1 + 1e-6)
+    assert efforts[2] == pytest.approx(strict.objective, rel=1e-3)
+
+
+def test_free_end_slew_leaves_no_angular_momentum(single):
+    """Free-end slews, unpriced and priced by slosh energy: the demanded attitude and no angular
+    momentum left (body and liquid); the price cuts the slosh energy left a hundredfold, at an
+    effort below the slosh-free optimum's (re-simulated)."""
+    sc = single[0]
+    strict = solve(sc, Maneuver("slew", "y", 0.1, 5.0, 20.0))
+    energies = []
+    for weight in (0.0, 1e4):
+        sol = solve(sc, Maneuver("slew", "y", 0.1, 5.0, 20.0, end="free", objective=Objective(energy=weight)))
+        v = verify(sc, sol.driver)
+        assert 4 * np.arctan(v.final_state[7]) == pytest.approx(0.1, rel=1e-6)
+        h = np.array(sc.invariants(v.final_state, sc.nominal_parameters)[2]).ravel()
+        assert np.abs(h).max() < 1e-6 * 1600 * 0.1 / 20.0  # N m s, against the mean-rate momentum
+        assert sol.objective <= strict.objective
+        energies.append(v.residual_slosh_energy_J)
+    assert energies[1] < 1e-2 * energies[0]
 
 
 def test_impossible_horizon_is_reported(single):
@@ -122,6 +188,12 @@ def test_ocp_cli_failure_exit_3_and_no_files(tmp_path, capsys):
     (["--maneuver", "slew", "--amount", "4", "--tf", "5"], "--amount"),
     (["--maneuver", "dv", "--amount", "0.1", "--tf", "-5"], "--tf"),
     (["--maneuver", "dv", "--amount", "0.1", "--tf", "5", "--fmax", "0"], "--fmax"),
+    (["--maneuver", "dv", "--amount", "0.1", "--tf", "5", "--end", "loose"], "--end"),
+    (["--maneuver", "dv", "--amount", "0.1", "--tf", "5", "--time-weight", "1"], "--time-weight"),
+    (["--maneuver", "dv", "--amount", "0.1", "--min-time", "--time-weight", "0"], "--time-weight"),
+    (["--maneuver", "dv", "--amount", "0.1", "--tf", "5", "--energy-weight", "-1"], "--energy-weight"),
+    (["--maneuver", "dv", "--amount", "0.1", "--tf", "5", "--effort-weight", "0"], "--effort-weight"),
+    (["--maneuver", "dv", "--amount", "0.1", "--tf", "5", "--effort-weight", "nan"], "--effort-weight"),
 ])
 def test_ocp_cli_bad_options(tmp_path, capsys, args, option):
     assert main(["ocp", str(MODELS / "paper_single_tank.toml"), *args, "--out", str(tmp_path / "o")]) == 2

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from conftest import G, RHO, SIGMA, make_tank
@@ -116,11 +116,13 @@ def _assert_conservative(tank):
     for fam in (tank.lateral, tank.axisymmetric):
         ev = np.linalg.eigvals(fam.first_order_matrix())
         assert np.all(np.abs(ev.real) <= 1e-9 * np.abs(ev))
-        # The non-symmetric solve loses digits to cond(P) (~1e7 at the representability limit).
-        assert np.allclose(np.sort(np.abs(ev.imag))[::2], fam.omega, rtol=1e-7)
+        # The non-symmetric solve loses digits to cond(P) (~1e7 at the representability limit) and
+        # to the spread of omega^2 in ||A||: 1.4e-7 in the top modes of the @example below.
+        assert np.allclose(np.sort(np.abs(ev.imag))[::2], fam.omega, rtol=1e-6)
 
 
 @settings(max_examples=40, deadline=None)
+@example(beta=0.125, bond=5.0, H=1.0, n_frac=1.0)
 @given(
     beta=st.floats(0.0, 0.6),
     bond=st.floats(5.0, 2000.0),
