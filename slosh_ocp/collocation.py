@@ -65,6 +65,16 @@ class Terminal:
 
 
 @dataclass(frozen=True)
+class Idle:
+    """States and body accelerations (indices into x and w_dot) that the maneuver leaves at zero
+    by the layout's symmetry: held at zero at every point, and their collocation and residual rows
+    dropped (they would be identically zero rows or dependent on the others)."""
+
+    states: tuple[int, ...] = ()
+    accels: tuple[int, ...] = ()
+
+
+@dataclass(frozen=True)
 class Mesh:
     """Index bookkeeping of the decision vector ``w = [z_0, ..., z_2K, (tf / tf_ref)]``."""
 
@@ -136,24 +146,27 @@ class Transcription:
     hessian: ca.Function  #: nlp_hess_l(w, p, lam_f, lam_g) -> triu Hessian of the Lagrangian
 
 
-def _linear_parts(mesh: Mesh, h_ref: float, rate: float | None) -> tuple:
+def _linear_parts(mesh: Mesh, h_ref: float, rate: float | None, idle: Idle) -> tuple:
     """L1 (ng x n), c0 (ng,), L0 and L2 (ng x P m), lbg, ubg; m = nx + 6 outputs of phi.
 
     Row order: residuals (6 per point), Simpson defects (nx per interval), midpoint defects
-    (nx per interval), midpoint inputs (1 per interval), rate bounds (2 per interval).
-    ``rate``: |du/dt| bound in scaled input per second, or None.
+    (nx per interval), midpoint inputs (1 per interval), rate bounds (2 per interval), each
+    without the rows of ``idle`` states and accelerations. ``rate``: |du/dt| bound in scaled input
+    per second, or None.
     """
     nx, K, m = mesh.nx, mesh.intervals, mesh.nx + 6
+    states = [i for i in range(nx) if i not in idle.states]
+    accels = [i for i in range(6) if i not in idle.accels]
     r1, c1, v1, r0, c0_, r2, c2, v2 = [], [], [], [], [], [], [], []
     row = 0
     for j in range(mesh.points):
-        for i in range(6):
+        for i in accels:
             r0.append(row)
             c0_.append(j * m + nx + i)
             row += 1
     for k in range(K):  # Simpson: x_{k+1} - x_k - h/6 (f_k + 4 f_m + f_{k+1})
         a, mid, b = 2 * k, 2 * k + 1, 2 * k + 2
-        for i in range(nx):
+        for i in states:
             r1 += [row, row]
             c1 += [mesh.state(b, i), mesh.state(a, i)]
             v1 += [1.0, -1.0]
@@ -163,7 +176,7 @@ def _linear_parts(mesh: Mesh, h_ref: float, rate: float | None) -> tuple:
             row += 1
     for k in range(K):  # midpoint: x_m - (x_k + x_{k+1}) / 2 - h/8 (f_k - f_{k+1})
         a, mid, b = 2 * k, 2 * k + 1, 2 * k + 2
-        for i in range(nx):
+        for i in states:
             r1 += [row] * 3
             c1 += [mesh.state(mid, i), mesh.state(a, i), mesh.state(b, i)]
             v1 += [1.0, -0.5, -0.5]
@@ -207,13 +220,15 @@ def _block_diagonal(mapped: ca.MX, block: ca.Sparsity, count: int) -> ca.MX:
 
 def transcribe(sc: Spacecraft, channel: int, scales: Scales, intervals: int, tf: float | None,
                tf_ref: float, rate_max: float | None, objective: Objective, ipopt_options: dict,
-               energy_matrix: np.ndarray | None = None, terminal: Terminal | None = None) -> Transcription:
+               energy_matrix: np.ndarray | None = None, terminal: Terminal | None = None,
+               idle: Idle = Idle()) -> Transcription:
     """Build the Hermite–Simpson NLP of a maneuver on input ``channel`` (0..5).
 
     ``tf`` (s) fixed, or None: the final time is the variable ``tf_ref * w[-1]`` and the cost is
     divided by ``tf_ref``. The slosh energy at the end is ``0.5 x^T energy_matrix x`` (J), needed
     when ``objective.energy`` > 0. Boundary conditions on the states are left to the variable
-    bounds; ``terminal`` adds a nonlinear end condition as constraint rows after the others.
+    bounds (the caller holds the ``idle`` ones at zero at every point); ``terminal`` adds a
+    nonlinear end condition as constraint rows after the others.
     """
     mesh = Mesh(sc.nx, intervals, tf is None)
     P, nz, m = mesh.points, mesh.block, sc.nx + 6
@@ -230,7 +245,7 @@ def transcribe(sc: Spacecraft, channel: int, scales: Scales, intervals: int, tf:
     h_ref = tf_ref / intervals if tf is None else tf / intervals
     h = h_ref * w[mesh.tf_index] if tf is None else h_ref
     rate = None if rate_max is None else rate_max / scales.umax
-    L1, c0, L0, L2, lbg, ubg = _linear_parts(mesh, h_ref, rate)
+    L1, c0, L0, L2, lbg, ubg = _linear_parts(mesh, h_ref, rate, idle)
 
     Lh = L0 + h * L2  # how phi enters g
     Phi = ca.vec(phi.map(P)(Z))

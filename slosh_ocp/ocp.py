@@ -14,11 +14,11 @@ end meets the maneuver in the whole vehicle's momentum (body and liquid), which 
 vehicle keeps once the maneuver ends. Defaults: effort for a fixed final time; time plus a 1e-4
 effort regularisation for minimum time.
 
-Initial point: for a fixed final time, the minimum-energy input of the model linearised about
-rest (controllability Gramian), aimed twice at the nonlinear model's end state, so IPOPT starts
-next to the answer. If that input exceeds the bound, and for minimum time, a ZVD-shaped driver at
-half the bound. States and accelerations are scaled by
-their magnitudes along the guess, the input by its bound, the final time by the guess's.
+Initial point: the minimum-energy input of the model linearised about rest (controllability
+Gramian), aimed twice at the nonlinear model's end state, so IPOPT starts next to the answer; a
+ZVD-shaped driver at half the bound if that input exceeds the bound. Minimum time starts from the
+fixed-time solution at the shaped driver's duration. States and accelerations are scaled by their
+magnitudes along the guess, the input by its bound, the final time by the first horizon.
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ import scipy.linalg
 
 from .drivers import AXES, Driver, combine, step
 from .shaping import zvd
-from .collocation import ACCEL_STATES, Mesh, Objective, Scales, Terminal, transcribe
+from .collocation import ACCEL_STATES, Idle, Mesh, Objective, Scales, Terminal, transcribe
 from .maneuver import slosh_energy_matrix
 from .simulate import simulate_rk4
 from .spacecraft import Spacecraft
@@ -124,8 +124,8 @@ class Maneuver:
 
 @dataclass(frozen=True)
 class OCPSolution:
-    """The optimal maneuver: the driver, tf (s), the objective, IPOPT's status and iteration count,
-    the wall time of the whole call (s) and the mesh."""
+    """The optimal maneuver: the driver, tf (s), the objective (s), IPOPT's status and iteration
+    count (both stages for minimum time), the wall time of the whole call (s) and the mesh."""
 
     driver: Driver
     tf: float
@@ -136,7 +136,7 @@ class OCPSolution:
     intervals: int
     t: np.ndarray  #: mesh nodes
     X: np.ndarray  #: (nx, K + 1) states at the nodes (the NLP's prediction)
-    guess: str  #: "minimum-energy" (linear model, fixed time) or "shaped" (ZVD)
+    guess: str  #: "minimum-energy" (linear model) or "shaped" (ZVD); minimum time: "fixed-time solution (from ...)"
     timings: dict[str, float]  #: IPOPT's wall seconds per callback (nlp_jac_g, nlp_hess_l, ...)
 
 
@@ -271,6 +271,21 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
         target -= np.array(end_map(end)).ravel() - d
     return driver(target)
 
+#: IPOPT options when the start is next to the answer (a fixed-time solve from the minimum-energy
+#: input): a small initial barrier parameter; the constraint-Jacobian regularisation from the outset,
+#: since symmetric layouts make it rank-deficient (identical tanks' difference modes cannot be
+#: steered, yet both tanks' end states are fixed), which otherwise costs refactorisations with
+#: thousands of delayed pivots; and the watchdog after 3 shortened steps instead of 10. Not for a
+#: free final time, where they led IPOPT to a different local optimum.
+NEAR_START_IPOPT = {"ipopt.mu_init": 1e-4, "ipopt.perturb_always_cd": "yes",
+                    "ipopt.watchdog_shortened_iter_trigger": 3}
+#: A state or body acceleration is idle (zero by the layout's symmetry) when it stays below this
+#: fraction of the largest of its group along the guess: rounding leaves them at ~1e-27 of it,
+#: where the smallest genuine (second-order) responses are ~1e-8.
+IDLE_FRACTION = 1e-14
+#: An idle set is accepted if, at the solution, the idle rows' scaled rates and residuals stay
+#: below this (they are dropped from the NLP, so this is checked afterwards).
+IDLE_CHECK = 1e-9
 #: Newton corrections of the minimum-energy guess's aim on the nonlinear model.
 CORRECTIONS = 2
 #: A state's scale is at least this fraction of the largest in its group (see :func:`_scale`).
@@ -302,9 +317,10 @@ def _state_groups(sc: Spacecraft) -> list[list[int]]:
     return groups + [potentials, waves]
 
 
-def _bounds(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales) -> tuple[np.ndarray, np.ndarray]:
+def _bounds(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales,
+            idle: Idle) -> tuple[np.ndarray, np.ndarray]:
     """Variable bounds: |u| <= u_max, tf within 0.05..5 x the guess's, rest at the start, the end
-    conditions at the end (scaled)."""
+    conditions at the end (scaled), the idle states and accelerations zero everywhere."""
     lbx, ubx = np.full(mesh.size, -np.inf), np.full(mesh.size, np.inf)
     inputs = [mesh.input(j) for j in range(mesh.points)]
     lbx[inputs], ubx[inputs] = -1.0, 1.0
@@ -315,11 +331,86 @@ def _bounds(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales) -> tuple[
     for state, value in end_conditions(sc, man).items():
         index = mesh.state(mesh.points - 1, state)
         lbx[index] = ubx[index] = value / scales.state[state]
+    held = [mesh.state(j, i) for j in range(mesh.points) for i in idle.states]
+    held += [mesh.accel(j, i) for j in range(mesh.points) for i in idle.accels]
+    lbx[held] = ubx[held] = 0.0
     return lbx, ubx
 
 
-def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter: int = 500) -> OCPSolution:
-    """Solve the maneuver; raises :class:`OCPError` with the solver status when it fails."""
+def _initial_point(sc: Spacecraft, man: Maneuver, guess: Driver, tf: float,
+                   K: int) -> tuple[np.ndarray, Scales, Idle]:
+    """The guess simulated (RK4) at the 2K + 1 collocation points of [0, tf], scaled; the scales
+    taken from it (states and accelerations by their group-floored magnitudes, the input by its
+    bound); and the states and accelerations it leaves at zero by symmetry."""
+    traj = simulate_rk4(sc, guess, tf, tf / (2 * K))
+    u_points = traj.u  # from the right at each point, the last from the left (before the drop at tf)
+    accel = np.array(sc.dynamics.map(traj.t.size)(traj.x.T, u_points.T, sc.nominal_parameters)).T[:, ACCEL_STATES]
+    groups, accel_groups = _state_groups(sc), [[0, 1, 2], [3, 4, 5]]
+    scales = Scales(_scale(traj.x, groups), _scale(accel, accel_groups), man.umax)
+    ch = man.channel
+    w0 = np.hstack([traj.x / scales.state, accel / scales.accel, u_points[:, ch:ch + 1] / man.umax]).ravel()
+    return w0, scales, Idle(_idle(traj.x, groups), _idle(accel, accel_groups))
+
+
+def _idle(values: np.ndarray, groups: list[list[int]]) -> tuple[int, ...]:
+    """Columns that stay below ``IDLE_FRACTION`` of their group's largest value (all of a group
+    that stays zero)."""
+    peak = np.abs(values).max(axis=0)
+    idle = [i for group in groups for i in group if peak[i] <= IDLE_FRACTION * peak[group].max()]
+    return tuple(sorted(idle))
+
+
+def _idle_motion(sc: Spacecraft, w: np.ndarray, mesh: Mesh, scales: Scales, man: Maneuver, idle: Idle) -> float:
+    """Largest scaled rate of change (idle states) or equation residual (idle accelerations) at
+    the solution's points: about zero if they are idle by symmetry, O(1) if not."""
+    blocks = w[:mesh.points * mesh.block].reshape(mesh.points, mesh.block)
+    x, w_dot = blocks[:, :sc.nx] * scales.state, blocks[:, sc.nx:sc.nx + 6] * scales.accel
+    u = np.zeros((mesh.points, 6))
+    u[:, man.channel] = man.umax * blocks[:, -1]
+    xdot, residual = (np.array(m).T for m in sc.implicit_dynamics.map(mesh.points)(
+        x.T, u.T, w_dot.T, sc.nominal_parameters))
+    motion = np.abs(xdot[:, list(idle.states)]) / scales.state[list(idle.states)] if idle.states else np.zeros(1)
+    force = np.abs(residual[:, list(idle.accels)]) / man.umax if idle.accels else np.zeros(1)
+    return float(max(motion.max(), force.max()))
+
+
+def _collocate(sc: Spacecraft, man: Maneuver, K: int, tf_ref: float, scales: Scales, idle: Idle,
+               w0: np.ndarray, max_iter: int, near: bool, stage: str) -> tuple[np.ndarray, float, dict]:
+    """One IPOPT solve of the transcription from ``w0``: (w, objective in seconds, IPOPT's stats).
+    ``near``: the start is next to the answer, so the barrier parameter starts small."""
+    options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
+               "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-10}
+    if near:  # measured on the two-tank benchmark, K = 200: 17 -> 10 iterations, 24 -> 11 factorisations
+        options.update(NEAR_START_IPOPT)
+    nlp = transcribe(sc, man.channel, scales, K, man.tf, tf_ref, man.rate_max, man.weights, options,
+                     slosh_energy_matrix(sc), terminal_condition(sc, man, tf_ref), idle)
+    lbx, ubx = _bounds(sc, man, nlp.mesh, scales, idle)
+    result = nlp.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+    stats = nlp.solver.stats()
+    status = stats.get("return_status", "unknown")
+    if status not in CONVERGED:
+        raise OCPError(f"IPOPT did not find {stage}: {status} after {stats.get('iter_count', '?')} iterations",
+                       status)
+    objective = float(result["f"]) * (tf_ref if nlp.mesh.free_time else 1.0)  # back to seconds
+    return np.array(result["x"]).ravel(), objective, stats
+
+
+def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter: int = 500,
+          symmetry: bool = True) -> OCPSolution:
+    """Solve the maneuver; raises :class:`OCPError` with the solver status when it fails.
+
+    ``symmetry``: hold at zero, and drop from the NLP, the states and accelerations the guess
+    leaves at zero by the layout's symmetry (checked at the solution, which is solved again in
+    full if they moved). On the symmetric two-tank benchmark that is 18 of 48 states and 3 of 6
+    accelerations, and it removes the structurally dependent end conditions on them.
+
+    A fixed final time is solved from the minimum-energy input (or, above the bound, the shaped
+    driver). A free final time is solved in two stages on one mesh: first the fixed-time problem
+    at the shaped driver's duration (least effort, the same end and energy price), then the free
+    problem from that solution, which is feasible and smooth, so IPOPT only has to shorten it.
+    The mesh is sized for the longer first horizon, which leaves the answer more intervals per
+    period than the default.
+    """
     start = time.perf_counter()
     if man.kind == "dv" and man.tf is not None:
         needed = (sc.config.mass_kg + sc.liquid_mass_kg) * abs(man.amount)
@@ -330,39 +421,46 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
     shaped = guess_driver(sc, man)
     tf_ref = man.tf if man.tf is not None else shaped.end_time
     K = intervals or intervals_needed(sc, tf_ref)
-    near = minimum_energy_driver(sc, man, man.tf, K) if man.tf is not None else None
-    guess = near or shaped
-    ch = man.channel
-    # Initial point and scaling: the guess simulated at the collocation points.
-    traj = simulate_rk4(sc, guess, tf_ref, tf_ref / (2 * K))
-    u_points = traj.u  # from the right at each point, the last from the left (before the drop at tf)
-    accel = np.array(sc.dynamics.map(traj.t.size)(traj.x.T, u_points.T, sc.nominal_parameters)).T[:, ACCEL_STATES]
-    scales = Scales(_scale(traj.x, _state_groups(sc)), _scale(accel, [[0, 1, 2], [3, 4, 5]]), man.umax)
-    options = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.max_iter": max_iter,
-               "ipopt.tol": 1e-9, "ipopt.constr_viol_tol": 1e-10}
-    if near is not None:  # start next to the answer: a small barrier parameter from the outset
-        options["ipopt.mu_init"] = 1e-4
-    nlp = transcribe(sc, ch, scales, K, man.tf, tf_ref, man.rate_max, man.weights, options,
-                     slosh_energy_matrix(sc), terminal_condition(sc, man, tf_ref))
-    mesh = nlp.mesh
-    w0 = np.hstack([traj.x / scales.state, accel / scales.accel, u_points[:, ch:ch + 1] / man.umax]).ravel()
-    lbx, ubx = _bounds(sc, man, mesh, scales)
-    result = nlp.solver(x0=np.append(w0, 1.0) if mesh.free_time else w0, lbx=lbx, ubx=ubx, lbg=nlp.lbg,
-                        ubg=nlp.ubg)
-    stats = nlp.solver.stats()
-    status = stats.get("return_status", "unknown")
-    if status not in CONVERGED:
-        raise OCPError(f"IPOPT did not find a maneuver: {status} after {stats.get('iter_count', '?')} iterations",
-                       status)
-    w = np.array(result["x"]).ravel()
+    fixed = man if man.tf is not None else dataclasses.replace(
+        man, tf=tf_ref, objective=Objective(effort=1.0, energy=man.weights.energy))
+    near = minimum_energy_driver(sc, fixed, tf_ref, K)
+    guess = "minimum-energy" if near is not None else "shaped"
+    w0, scales, idle = _initial_point(sc, fixed, near or shaped, tf_ref, K)
+    idle = idle if symmetry else Idle()
+    mesh = Mesh(sc.nx, K, man.tf is None)
+    w, objective, stats, iterations, timings = _staged(sc, man, fixed, K, tf_ref, scales, idle, w0, max_iter,
+                                                       near is not None)
+    if (idle.states or idle.accels) and _idle_motion(sc, w, mesh, scales, man, idle) > IDLE_CHECK:
+        w, objective, stats, more, timings = _staged(sc, man, fixed, K, tf_ref, scales, Idle(), w0, max_iter,
+                                                     near is not None)  # not idle after all: all of it
+        iterations += more
+    if man.tf is None:
+        guess = f"fixed-time solution (from {guess})"
     tf_value = tf_ref * w[mesh.tf_index] if mesh.free_time else man.tf
     blocks = w[:mesh.points * mesh.block].reshape(mesh.points, mesh.block)
     t = tf_value / K * np.arange(K + 1)
     values = np.zeros((K + 2, 6))
-    values[:-1, ch] = man.umax * blocks[0::2, -1]
+    values[:-1, man.channel] = man.umax * blocks[0::2, -1]
     end = Driver("optimal", np.append(t, t[-1]), values)  # drops to zero at tf
-    timings = {key[len("t_wall_"):]: float(value) for key, value in stats.items() if key.startswith("t_wall_nlp")}
-    objective = float(result["f"]) * (tf_ref if mesh.free_time else 1.0)  # back to seconds
-    return OCPSolution(end, tf_value, objective, status, int(stats["iter_count"]),
-                       time.perf_counter() - start, K, t, (blocks[0::2, :sc.nx] * scales.state).T,
-                       "minimum-energy" if near is not None else "shaped", timings)
+    return OCPSolution(end, tf_value, objective, stats.get("return_status", "unknown"), iterations,
+                       time.perf_counter() - start, K, t, (blocks[0::2, :sc.nx] * scales.state).T, guess, timings)
+
+
+def _staged(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, tf_ref: float, scales: Scales, idle: Idle,
+            w0: np.ndarray, max_iter: int, near: bool) -> tuple[np.ndarray, float, dict, int, dict]:
+    """The fixed-time solve, then for a free final time the free solve from it: (w, objective,
+    last stats, iterations of both, summed callback timings)."""
+    stage = "a maneuver" if man.tf is not None else "the fixed-time start of the minimum-time maneuver"
+    w, objective, stats = _collocate(sc, fixed, K, tf_ref, scales, idle, w0, max_iter, near, stage)
+    iterations, timings = int(stats["iter_count"]), _timings(stats)
+    if man.tf is None:
+        w, objective, stats = _collocate(sc, man, K, tf_ref, scales, idle, np.append(w, 1.0), max_iter, False,
+                                         "a minimum-time maneuver")
+        iterations += int(stats["iter_count"])
+        timings = {key: timings.get(key, 0.0) + value for key, value in _timings(stats).items()}
+    return w, objective, stats, iterations, timings
+
+
+def _timings(stats: dict) -> dict[str, float]:
+    """IPOPT's wall seconds per callback."""
+    return {key[len("t_wall_"):]: float(value) for key, value in stats.items() if key.startswith("t_wall_nlp")}

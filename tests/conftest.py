@@ -59,3 +59,33 @@ def spacecraft_document(tanks: list[dict], mass: float = 800.0, inertia=(1500.0,
         "liquids": {"propellant": {"density": RHO, "surface_tension": sigma}},
         "tanks": tanks,
     }
+
+
+ONE_TANK_TOML = """
+[spacecraft]
+name = "t"
+mass = 800.0
+inertia = [1500.0, 1500.0, 1500.0]
+[environment]
+g = {g}
+[model]
+modes = {modes}
+[liquids.prop]
+density = 860.0
+surface_tension = {sigma}
+[[tanks]]
+name = "a"
+radius = 0.6
+fill_depth = 0.694
+position = [0.0, 0.0, 0.0]
+liquid = "prop"
+meniscus = "{meniscus}"
+"""
+
+
+def write_config(tmp_path, **kw) -> str:
+    """A one-tank TOML file in ``tmp_path`` (fields of ONE_TANK_TOML overridable); returns its path."""
+    values = dict(g=0.098, modes=4, sigma=0.0339, meniscus="young-laplace") | kw
+    path = tmp_path / "sc.toml"
+    path.write_text(ONE_TANK_TOML.format(**values))
+    return str(path)

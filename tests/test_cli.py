@@ -8,39 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import MODELS
+from conftest import MODELS, write_config
 from slosh_ocp.cli import main
 
 PAPER = str(MODELS / "paper_single_tank.toml")
-
-BASE = """
-[spacecraft]
-name = "t"
-mass = 800.0
-inertia = [1500.0, 1500.0, 1500.0]
-[environment]
-g = {g}
-[model]
-modes = {modes}
-[liquids.prop]
-density = 860.0
-surface_tension = {sigma}
-[[tanks]]
-name = "a"
-radius = 0.6
-fill_depth = 0.694
-position = [0.0, 0.0, 0.0]
-liquid = "prop"
-meniscus = "{meniscus}"
-"""
-
-
-def write(tmp_path, **kw):
-    values = dict(g=0.098, modes=4, sigma=0.0339, meniscus="young-laplace") | kw
-    path = tmp_path / "sc.toml"
-    path.write_text(BASE.format(**values))
-    return str(path)
-
 
 def test_modes_json_document(capsys):
     assert main(["modes", PAPER, "--json"]) == 0
@@ -64,7 +35,7 @@ def test_modes_table(capsys):
 
 
 def test_flat_without_surface_tension(tmp_path, capsys):
-    assert main(["modes", write(tmp_path, sigma=0.0, meniscus="flat", g=9.81), "--json"]) == 0
+    assert main(["modes", write_config(tmp_path, sigma=0.0, meniscus="flat", g=9.81), "--json"]) == 0
     tank = json.loads(capsys.readouterr().out)["tanks"][0]
     lam = 1.8411837813406593
     expected = np.sqrt(9.81 * lam / 0.6 * np.tanh(lam * 0.694 / 0.6))
@@ -84,7 +55,7 @@ def test_flat_without_surface_tension(tmp_path, capsys):
     ],
 )
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, kw, field):
-    assert main(["modes", write(tmp_path, **kw)]) == 2
+    assert main(["modes", write_config(tmp_path, **kw)]) == 2
     err = capsys.readouterr().err
     assert field in err and "sc.toml" in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1

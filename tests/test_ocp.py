@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from conftest import MODELS, spacecraft_document, tank_entry
+from conftest import MODELS, spacecraft_document, tank_entry, write_config
 from slosh_ocp.cli import main
 from slosh_ocp.collocation import Objective, Scales, transcribe
 from slosh_ocp.config import load_config, parse_config
@@ -167,6 +167,27 @@ def test_free_end_slew_leaves_no_angular_momentum(single):
     assert energies[1] < 1e-2 * energies[0]
 
 
+@pytest.fixture(scope="module")
+def mirrored():
+    """Two identical tanks mirrored in y: an x push leaves y, roll, yaw and the sine modes at zero."""
+    tanks = [tank_entry(n, 0.4, 0.45, [0.0, y, 0.1], "flat") for n, y in (("p", 0.6), ("s", -0.6))]
+    return Spacecraft(parse_config(spacecraft_document(tanks, modes=2)))
+
+
+def test_dropping_symmetric_zero_states_keeps_the_optimum(mirrored, monkeypatch):
+    """The NLP without the states the symmetry holds at zero has the full NLP's optimum; and a
+    wrong idle set (every state below 10 % of its group's largest) is caught and solved in full."""
+    man = Maneuver("dv", "x", 0.05, 10.0, 20.0)
+    full = solve(mirrored, man, intervals=60, symmetry=False)
+    reduced = solve(mirrored, man, intervals=60)
+    assert reduced.objective == pytest.approx(full.objective, rel=1e-9)
+    assert np.abs(reduced.driver.values - full.driver.values).max() < 1e-6 * 10.0
+    monkeypatch.setattr("slosh_ocp.ocp.IDLE_FRACTION", 0.1)
+    caught = solve(mirrored, man, intervals=60)
+    assert caught.iterations > full.iterations  # the wrong reduced solve, then the full one
+    assert caught.objective == pytest.approx(full.objective, rel=1e-9)
+
+
 def test_impossible_horizon_is_reported(single):
     with pytest.raises(OCPError, match="horizon is too short") as err:
         solve(single[0], Maneuver("dv", "x", 0.5, 10.0, 10.0))
@@ -181,6 +202,18 @@ def test_ocp_cli_failure_exit_3_and_no_files(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "horizon is too short" in err and "status" in err
     assert not out.exists()
+
+
+def test_ocp_cli_free_end_priced_by_energy(tmp_path, capsys):
+    """The CLI combines a free end with an energy price and records both in summary.json."""
+    out = tmp_path / "ocp"
+    assert main(["ocp", write_config(tmp_path, modes=2, meniscus="flat"), "--maneuver", "dv", "--amount", "0.02",
+                 "--tf", "15", "--end", "free", "--energy-weight", "1e4", "--out", str(out), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["end"] == "free"
+    assert doc["objective_weights"] == {"time": 0.0, "effort": 1.0, "energy": 1e4}
+    assert doc["mass_centre_velocity_m_s"][0] == pytest.approx(0.02, rel=1e-6)
+    assert {"driver.csv", "timeseries.csv", "summary.json"} <= {p.name for p in out.iterdir()}
 
 
 @pytest.mark.parametrize("args, option", [
