@@ -5,6 +5,8 @@ velocity change along x with |Fx| <= 10 N and a slosh-free end:
 
 * fixed final time tf = 20 s (minimum control effort) and minimum time, on K = 100, 200, 400
   Hermite–Simpson intervals (``slosh_ocp.ocp.solve(sc, man, intervals=K)``);
+* the fixed-tf solve at K = 100 and 200 also as the full NLP (``symmetry=False``: the states the
+  layout's mirror symmetry holds at zero are kept), and the ratio of the two times;
 * per solve: IPOPT status and iterations, the wall time of the whole call (guess, transcription
   and IPOPT), the seconds IPOPT spent in our constraint Jacobian and Lagrangian Hessian callbacks
   (the rest is IPOPT's own work, mostly the sparse KKT factorisations), and the initial guess;
@@ -33,12 +35,12 @@ from slosh_ocp.io import write_json
 
 CONFIG = pathlib.Path(__file__).resolve().parents[1] / "models" / "paper_two_tanks.toml"
 MODES, DV, FMAX, TF_FIXED = 3, 0.05, 10.0, 20.0
-INTERVALS, QUICK_INTERVALS = (100, 200, 400), (100,)
+INTERVALS, QUICK_INTERVALS, FULL_INTERVALS = (100, 200, 400), (100,), (100, 200)
 TARGET_INTERVALS, TARGET_S = 200, 5.0
 LIMIT_S, VERIFY_LIMIT_S = 120.0, 120.0
 
 
-def _child(conn, intervals: int, tf) -> None:
+def _child(conn, intervals: int, tf, symmetry: bool) -> None:
     """Build, solve, send the result, then verify and send that."""
     from slosh_ocp import ocp
     from slosh_ocp.config import load_config
@@ -48,7 +50,7 @@ def _child(conn, intervals: int, tf) -> None:
     sc = Spacecraft(dataclasses.replace(load_config(CONFIG), modes=MODES))
     sc.dynamics, sc.implicit_dynamics, sc.jacobians  # built outside the timed solve
     try:
-        sol = ocp.solve(sc, ocp.Maneuver("dv", "x", DV, FMAX, tf), intervals=intervals)
+        sol = ocp.solve(sc, ocp.Maneuver("dv", "x", DV, FMAX, tf), intervals=intervals, symmetry=symmetry)
     except ocp.OCPError as exc:
         conn.send({"ok": False, "status": exc.status, "nx": sc.nx})
         return
@@ -58,11 +60,11 @@ def _child(conn, intervals: int, tf) -> None:
     conn.send({"residual_wave_max_m": v.residual_wave_max_m, "dv_error": float(v.mass_centre_velocity_m_s[0]) - DV})
 
 
-def run_one(intervals: int, tf, limit: float) -> dict:
+def run_one(intervals: int, tf, limit: float, symmetry: bool = True) -> dict:
     """One solve in a spawned child with a wall-clock limit; the child is killed when over it."""
     ctx = mp.get_context("spawn")
     recv, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_child, args=(send, intervals, tf), daemon=True)
+    proc = ctx.Process(target=_child, args=(send, intervals, tf, symmetry), daemon=True)
     start = time.perf_counter()
     proc.start()
     send.close()
@@ -103,7 +105,9 @@ def main() -> None:
     ap.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
     args = ap.parse_args()
     counts = QUICK_INTERVALS if args.quick else INTERVALS
-    problems = (("fixed tf", TF_FIXED),) if args.quick else (("fixed tf", TF_FIXED), ("min time", None))
+    problems = [("fixed tf", TF_FIXED, True, counts)]
+    if not args.quick:  # the full NLP (no symmetric states dropped) beside it, and minimum time
+        problems += [("full NLP", TF_FIXED, False, FULL_INTERVALS), ("min time", None, True, counts)]
 
     print(f"{CONFIG.name} at N = {MODES}: dv = {DV} m/s along x, |Fx| <= {FMAX:g} N, slosh-free end; "
           f"per-solve limit {args.limit:g} s; times in wall seconds")
@@ -112,18 +116,24 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     rows = []
-    for label, tf in problems:
+    for label, tf, symmetry, sizes in problems:
         over = False
-        for K in counts:
+        for K in sizes:
             row = ({"intervals": K, "tf_fixed": tf, "ok": False, "status": "skipped (smaller K over limit)"}
-                   if over else run_one(K, tf, args.limit))
+                   if over else run_one(K, tf, args.limit, symmetry))
             over = over or row["status"] == "over limit"
             row["problem"] = label
             rows.append(row)
             print(_line(label, row), flush=True)
 
     judged = TARGET_INTERVALS in counts
-    target = next((r for r in rows if r["intervals"] == TARGET_INTERVALS and r["tf_fixed"] is not None), None)
+    target = next((r for r in rows if r["intervals"] == TARGET_INTERVALS and r["problem"] == "fixed tf"), None)
+    for K in FULL_INTERVALS:
+        pair = [r for r in rows if r["intervals"] == K and r["problem"] in ("fixed tf", "full NLP") and r.get("ok")]
+        if len(pair) == 2:
+            print(f"K = {K}: full NLP / symmetric states dropped = "
+                  f"{pair[1]['solve_time_s'] / pair[0]['solve_time_s']:.2f} x the time, objectives differ by "
+                  f"{abs(pair[1]['objective'] / pair[0]['objective'] - 1):.1e}")
     best = target["solve_time_s"] if target and target.get("ok") else None
     passed = best is not None and best < TARGET_S
     print()

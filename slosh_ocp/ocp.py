@@ -54,9 +54,10 @@ CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 class OCPError(RuntimeError):
     """The optimiser did not deliver a maneuver; ``status`` is the solver's (or the pre-check's)."""
 
-    def __init__(self, message: str, status: str) -> None:
+    def __init__(self, message: str, status: str, iterations: int = 0) -> None:
         super().__init__(message)
         self.status = status
+        self.iterations = iterations
 
 
 def default_objective(tf: float | None) -> Objective:
@@ -275,8 +276,9 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
 #: input): a small initial barrier parameter; the constraint-Jacobian regularisation from the outset,
 #: since symmetric layouts make it rank-deficient (identical tanks' difference modes cannot be
 #: steered, yet both tanks' end states are fixed), which otherwise costs refactorisations with
-#: thousands of delayed pivots; and the watchdog after 3 shortened steps instead of 10. Not for a
-#: free final time, where they led IPOPT to a different local optimum.
+#: thousands of delayed pivots; and the watchdog after 3 shortened steps instead of 10. Not for the
+#: free-time solve straight from the fixed-time solution at the longer horizon, where they led
+#: IPOPT to a different local optimum; they are for the bisection's trials and its polish.
 NEAR_START_IPOPT = {"ipopt.mu_init": 1e-4, "ipopt.perturb_always_cd": "yes",
                     "ipopt.watchdog_shortened_iter_trigger": 3}
 #: A state or body acceleration is idle (zero by the layout's symmetry) when it stays below this
@@ -286,6 +288,12 @@ IDLE_FRACTION = 1e-14
 #: An idle set is accepted if, at the solution, the idle rows' scaled rates and residuals stay
 #: below this (they are dropped from the NLP, so this is checked afterwards).
 IDLE_CHECK = 1e-9
+#: Minimum time: the free-time solve straight from the fixed-time one, at most DIRECT_MAX_ITER
+#: iterations; failing that, bisection on tf until the bracket is this fraction of its upper end, each trial a
+#: fixed-time solve of at most BISECTION_MAX_ITER iterations (a failure counts as infeasible).
+BISECTION_TOLERANCE = 5e-3
+DIRECT_MAX_ITER = 100
+BISECTION_MAX_ITER = 60
 #: Newton corrections of the minimum-energy guess's aim on the nonlinear model.
 CORRECTIONS = 2
 #: A state's scale is at least this fraction of the largest in its group (see :func:`_scale`).
@@ -390,7 +398,7 @@ def _collocate(sc: Spacecraft, man: Maneuver, K: int, tf_ref: float, scales: Sca
     status = stats.get("return_status", "unknown")
     if status not in CONVERGED:
         raise OCPError(f"IPOPT did not find {stage}: {status} after {stats.get('iter_count', '?')} iterations",
-                       status)
+                       status, int(stats.get("iter_count", 0)))
     objective = float(result["f"]) * (tf_ref if nlp.mesh.free_time else 1.0)  # back to seconds
     return np.array(result["x"]).ravel(), objective, stats
 
@@ -405,11 +413,10 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
     accelerations, and it removes the structurally dependent end conditions on them.
 
     A fixed final time is solved from the minimum-energy input (or, above the bound, the shaped
-    driver). A free final time is solved in two stages on one mesh: first the fixed-time problem
-    at the shaped driver's duration (least effort, the same end and energy price), then the free
-    problem from that solution, which is feasible and smooth, so IPOPT only has to shorten it.
-    The mesh is sized for the longer first horizon, which leaves the answer more intervals per
-    period than the default.
+    driver). A free final time starts from the fixed-time problem at the shaped driver's duration
+    (least effort, the same end and energy price), then bisects on tf and polishes
+    (:func:`_shorten`), all on one mesh sized for that first horizon, which leaves the answer more
+    intervals per period than the default.
     """
     start = time.perf_counter()
     if man.kind == "dv" and man.tf is not None:
@@ -427,38 +434,113 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
     guess = "minimum-energy" if near is not None else "shaped"
     w0, scales, idle = _initial_point(sc, fixed, near or shaped, tf_ref, K)
     idle = idle if symmetry else Idle()
-    mesh = Mesh(sc.nx, K, man.tf is None)
-    w, objective, stats, iterations, timings = _staged(sc, man, fixed, K, tf_ref, scales, idle, w0, max_iter,
-                                                       near is not None)
-    if (idle.states or idle.accels) and _idle_motion(sc, w, mesh, scales, man, idle) > IDLE_CHECK:
-        w, objective, stats, more, timings = _staged(sc, man, fixed, K, tf_ref, scales, Idle(), w0, max_iter,
-                                                     near is not None)  # not idle after all: all of it
-        iterations += more
+    run = _staged(sc, man, fixed, K, tf_ref, scales, idle, w0, max_iter, near is not None)
+    if (idle.states or idle.accels) and _idle_motion(sc, run.w, Mesh(sc.nx, K, False), scales, man, idle) > IDLE_CHECK:
+        wrong = run.iterations  # not idle after all: solve all of it
+        run = _staged(sc, man, fixed, K, tf_ref, scales, Idle(), w0, max_iter, near is not None)
+        run.iterations += wrong
     if man.tf is None:
-        guess = f"fixed-time solution (from {guess})"
-    tf_value = tf_ref * w[mesh.tf_index] if mesh.free_time else man.tf
-    blocks = w[:mesh.points * mesh.block].reshape(mesh.points, mesh.block)
-    t = tf_value / K * np.arange(K + 1)
+        guess = f"{run.method}, from the fixed-time solution at {tf_ref:.4g} s (from {guess})"
+    blocks = run.w.reshape(2 * K + 1, sc.nx + 7)
+    t = run.tf / K * np.arange(K + 1)
     values = np.zeros((K + 2, 6))
     values[:-1, man.channel] = man.umax * blocks[0::2, -1]
     end = Driver("optimal", np.append(t, t[-1]), values)  # drops to zero at tf
-    return OCPSolution(end, tf_value, objective, stats.get("return_status", "unknown"), iterations,
-                       time.perf_counter() - start, K, t, (blocks[0::2, :sc.nx] * scales.state).T, guess, timings)
+    return OCPSolution(end, run.tf, run.objective, run.stats.get("return_status", "unknown"), run.iterations,
+                       time.perf_counter() - start, K, t, (blocks[0::2, :sc.nx] * scales.state).T, guess, run.timings)
+
+
+@dataclass
+class _Run:
+    """Where a (staged) solve ended: the scaled points ``w`` (no tf entry), tf (s), objective (s),
+    the last IPOPT stats, iterations and callback seconds summed over every solve, and how the
+    free final time was found."""
+
+    w: np.ndarray
+    tf: float
+    objective: float
+    stats: dict
+    iterations: int
+    timings: dict[str, float]
+    method: str = ""
+
+    def add(self, stats: dict) -> None:
+        self.iterations += int(stats.get("iter_count", 0))
+        for key, value in _timings(stats).items():
+            self.timings[key] = self.timings.get(key, 0.0) + value
 
 
 def _staged(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, tf_ref: float, scales: Scales, idle: Idle,
-            w0: np.ndarray, max_iter: int, near: bool) -> tuple[np.ndarray, float, dict, int, dict]:
-    """The fixed-time solve, then for a free final time the free solve from it: (w, objective,
-    last stats, iterations of both, summed callback timings)."""
+            w0: np.ndarray, max_iter: int, near: bool) -> _Run:
+    """The fixed-time solve; for a free final time, then the bisection and polish of
+    :func:`_shorten`."""
     stage = "a maneuver" if man.tf is not None else "the fixed-time start of the minimum-time maneuver"
     w, objective, stats = _collocate(sc, fixed, K, tf_ref, scales, idle, w0, max_iter, near, stage)
-    iterations, timings = int(stats["iter_count"]), _timings(stats)
-    if man.tf is None:
-        w, objective, stats = _collocate(sc, man, K, tf_ref, scales, idle, np.append(w, 1.0), max_iter, False,
+    run = _Run(w, tf_ref, objective, stats, 0, {})
+    run.add(stats)
+    if man.tf is not None:
+        return run
+    return _shorten(sc, man, fixed, K, scales, idle, run, max_iter)
+
+
+def _end_energy(sc: Spacecraft, w: np.ndarray, K: int, scales: Scales) -> float:
+    """Slosh energy (J) at the last point of the scaled points ``w``."""
+    mesh = Mesh(sc.nx, K, False)
+    x = w[mesh.state(mesh.points - 1, 0):mesh.state(mesh.points - 1, 0) + sc.nx] * scales.state
+    return float(0.5 * x @ slosh_energy_matrix(sc) @ x)
+
+
+def shortest_conceivable(sc: Spacecraft, man: Maneuver) -> float:
+    """Rigid-body lower bound on the maneuver time (s): the impulse at the bound for a dv,
+    bang-bang at the bound for a slew (liquid frozen)."""
+    if man.kind == "dv":
+        return (sc.config.mass_kg + sc.liquid_mass_kg) * abs(man.amount) / man.umax
+    return 2.0 * math.sqrt(abs(man.amount) * _axis_inertia(sc, man.axis) / man.umax)
+
+
+def _shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Scales, idle: Idle, run: _Run,
+             max_iter: int) -> _Run:
+    """Minimum time from a feasible fixed-time solution ``run`` on one mesh of K intervals.
+
+    First the free-time problem straight from ``run`` (fast when it converges, within
+    ``DIRECT_MAX_ITER`` iterations). Otherwise bisection on tf between the rigid-body bound and ``run.tf``: a fixed-time solve (nearly a
+    convex QP: least effort, near-linear dynamics, box bounds) from the last feasible solution
+    either succeeds (tf feasible) or not. Then the free-time problem is polished from the shortest
+    feasible solution. If the polish fails, the shortest feasible solution is returned (its time is
+    within ``BISECTION_TOLERANCE`` of the bracket's lower end) and ``method`` says so.
+    """
+    try:
+        w, objective, stats = _collocate(sc, man, K, run.tf, scales, idle, np.append(run.w, 1.0),
+                                         min(max_iter, DIRECT_MAX_ITER), False, "a minimum-time maneuver")
+        run.add(stats)
+        return _Run(w[:-1], run.tf * w[-1], objective, stats, run.iterations, run.timings,
+                    "free time directly")
+    except OCPError as failed:
+        run.iterations += failed.iterations
+    lo, best = shortest_conceivable(sc, man), run
+    while best.tf - lo > BISECTION_TOLERANCE * best.tf:
+        tf = 0.5 * (lo + best.tf)
+        trial = dataclasses.replace(fixed, tf=tf)
+        try:
+            w, objective, stats = _collocate(sc, trial, K, tf, scales, idle, best.w, BISECTION_MAX_ITER, True,
+                                             "a bisection trial")
+        except OCPError as failed:
+            lo = tf
+            run.iterations += failed.iterations
+            continue
+        run.add(stats)
+        best = _Run(w, tf, objective, stats, run.iterations, run.timings)
+    try:
+        w, objective, stats = _collocate(sc, man, K, best.tf, scales, idle, np.append(best.w, 1.0), max_iter, True,
                                          "a minimum-time maneuver")
-        iterations += int(stats["iter_count"])
-        timings = {key: timings.get(key, 0.0) + value for key, value in _timings(stats).items()}
-    return w, objective, stats, iterations, timings
+    except OCPError as failed:
+        energy = _end_energy(sc, best.w, K, scales)
+        weights = man.weights
+        cost = weights.time * best.tf + weights.effort * (best.objective - weights.energy * energy) + weights.energy * energy
+        return _Run(best.w, best.tf, cost, best.stats, run.iterations + failed.iterations, run.timings,
+                    f"bisection on tf to {BISECTION_TOLERANCE:g} (free-time polish: {failed.status})")
+    run.add(stats)
+    return _Run(w[:-1], best.tf * w[-1], objective, stats, run.iterations, run.timings, "bisection on tf, polished")
 
 
 def _timings(stats: dict) -> dict[str, float]:

@@ -52,6 +52,16 @@ def test_optimal_dv_is_achieved_slosh_free_and_not_slower_than_zvd(single, minim
     assert minimum_time.tf <= zvd_time
 
 
+def test_bisection_on_tf_finds_the_same_minimum_time(single, minimum_time, monkeypatch):
+    """Second method for minimum time: bisection on fixed-time feasibility, then the polish, gives
+    the direct free-time solve's tf."""
+    monkeypatch.setattr("slosh_ocp.ocp.DIRECT_MAX_ITER", 1)  # the direct free-time solve gives up
+    bisected = solve(single[0], Maneuver("dv", "x", 0.05, 10.0, None))
+    assert bisected.guess.startswith("bisection on tf, polished")
+    assert bisected.tf == pytest.approx(minimum_time.tf, rel=1e-6)
+    assert minimum_time.guess.startswith("free time directly")
+
+
 def test_collocation_converges_under_mesh_refinement(single):
     sc = single[0]
     man = Maneuver("dv", "x", 0.05, 10.0, 20.0)
