@@ -86,8 +86,10 @@ def _parser() -> argparse.ArgumentParser:
     horizon.add_argument("--tf", type=float, help="fixed final time (s): minimum control effort")
     horizon.add_argument("--min-time", action="store_true", help="minimum final time")
     ocp.add_argument("--rate-max", type=float, help="bound on the input rate (N/s or N m/s)")
-    ocp.add_argument("--end", default="slosh-free", help="slosh-free (every slosh state zero, default) or free "
-                     "(the slosh left is priced by --energy-weight)")
+    ocp.add_argument("--end", default="slosh-free",
+                     help="slosh-free (every slosh state zero, default), reachable (the slosh the input reaches at "
+                          "first order zero; use when a layout off the force line makes slosh-free ill-posed) or "
+                          "free (the slosh left is priced by --energy-weight)")
     ocp.add_argument("--time-weight", type=float, help="cost per second of maneuver time (default 1 with --min-time)")
     ocp.add_argument("--effort-weight", type=float,
                      help="cost per unit of int (u/umax)^2 dt, s (default 1 with --tf, 1e-4 with --min-time)")

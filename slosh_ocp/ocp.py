@@ -8,10 +8,10 @@ and the re-simulation use, and what Hermite–Simpson integrates to fourth order
 Problems: ``dv`` (velocity change along a body axis, |F| <= Fmax) and ``slew`` (rest-to-rest
 rotation about a body axis, |M| <= Mmax), with a fixed or a free final time and an optional bound
 on the input rate. The cost is a weighted sum the user chooses (:class:`Objective`): maneuver time,
-control effort and the slosh energy left at the end. The end is either slosh-free (every slosh
-state zero, the body state met exactly) or free, with the slosh left to the energy weight; a free
-end meets the maneuver in the whole vehicle's momentum (body and liquid), which is what the
-vehicle keeps once the maneuver ends. Defaults: effort for a fixed final time; time plus a 1e-4
+control effort and the slosh energy left at the end. The end is slosh-free (every slosh state
+zero), reachable (the slosh the input reaches at first order zero, the second-order rest left to
+the energy weight) or free (all of it left so). A velocity change is met in the whole vehicle's
+momentum (body and liquid): the velocity of its mass centre. Defaults: effort for a fixed final time; time plus a 1e-4
 effort regularisation for minimum time.
 
 Initial point: the minimum-energy input of the model linearised about rest (controllability
@@ -39,8 +39,9 @@ from .simulate import simulate_rk4
 from .spacecraft import Spacecraft
 
 KINDS = ("dv", "slew")
-#: End conditions: every slosh state zero, or the slosh left to the energy weight.
-ENDS = ("slosh-free", "free")
+#: End conditions: every slosh state zero; the slosh the input reaches at first order zero (the rest,
+#: reached only through second-order coupling, left to the energy weight); or all of it left so.
+ENDS = ("slosh-free", "reachable", "free")
 #: Mesh intervals per shortest retained slosh period: twice the issue's minimum of 10, since the
 #: re-simulated residual wave falls as h^4 (one tank, N = 3, dv 0.05 m/s in 20 s: 4.0e-6 m at 10,
 #: 2.5e-7 m at 20, 1.6e-8 m at 40).
@@ -188,7 +189,7 @@ def end_conditions(sc: Spacecraft, man: Maneuver) -> dict[int, float]:
         sigma = np.zeros(3)
         sigma[AXES[man.axis]] = math.tan(man.amount / 4.0)
         fixed.update({6 + n: sigma[n] for n in range(3)})
-    if man.end == "free":
+    if man.end != "slosh-free":
         return fixed
     for i in range(len(sc.tanks)):
         sl = sc.tank_slice(i)
@@ -198,15 +199,17 @@ def end_conditions(sc: Spacecraft, man: Maneuver) -> dict[int, float]:
     return fixed
 
 
-def terminal_condition(sc: Spacecraft, man: Maneuver, tf_ref: float) -> Terminal | None:
-    """The end condition on the whole vehicle (body and liquid), scaled to O(1).
+def terminal_condition(sc: Spacecraft, man: Maneuver, tf_ref: float,
+                       scales: Scales | None = None) -> Terminal | None:
+    """The end conditions beyond fixed states, each scaled to O(1).
 
     dv: the inertial momentum along the axis is (m0 + m_L) * amount, i.e. the velocity change of
     the vehicle's mass centre. (The body velocity at o differs from it by the rotation a force off
     the mass centre cannot help leaving, and, for a free end, by the slosh left over.) Slew with a
-    free end: the angular momentum is zero (a torque leaves the total linear momentum zero, so it
-    is the same about every point), scaled by the axis inertia times the mean rate amount / tf_ref.
-    A slosh-free slew needs none: the body at rest with the liquid at rest has no momentum.
+    free or reachable end: the angular momentum is zero (a torque leaves the total linear momentum
+    zero, so it is the same about every point), scaled by the axis inertia times the mean rate
+    amount / tf_ref. A slosh-free slew needs none: the body and the liquid at rest have no
+    momentum. A reachable end adds :func:`reachable_rows` (``scales`` needed) = 0.
     """
     if man.kind == "slew" and man.end == "slosh-free":
         return None
@@ -215,9 +218,43 @@ def terminal_condition(sc: Spacecraft, man: Maneuver, tf_ref: float) -> Terminal
     if man.kind == "dv":
         total = sc.config.mass_kg + sc.liquid_mass_kg
         value = invariants[1][AXES[man.axis]] / (total * abs(man.amount))
-        return Terminal(ca.Function("momentum", [x], [value]), np.array([math.copysign(1.0, man.amount)]))
-    nominal = _axis_inertia(sc, man.axis) * abs(man.amount) / tf_ref
-    return Terminal(ca.Function("angular_momentum", [x], [invariants[2] / nominal]), np.zeros(3))
+        target = np.array([math.copysign(1.0, man.amount)])
+    else:
+        value = invariants[2] / (_axis_inertia(sc, man.axis) * abs(man.amount) / tf_ref)
+        target = np.zeros(3)
+    if man.end == "reachable":
+        rows = reachable_rows(sc, man.channel, tf_ref, scales)
+        value, target = ca.vertcat(value, ca.DM(rows) @ x), np.append(target, np.zeros(rows.shape[0]))
+    return Terminal(ca.Function("terminal", [x], [value]), target)
+
+
+def _gramian(sc: Spacecraft, channel: int, tf: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, b, W): the model linearised about rest, input column ``channel``, and its controllability
+    Gramian over ``tf`` (s), W = int_0^tf exp(A s) b b^T exp(A^T s) ds (Van Loan's exponential)."""
+    A, B = (np.array(m) for m in sc.jacobians(sc.rest_state(), np.zeros(6), sc.nominal_parameters))
+    b = B[:, channel]
+    n = A.shape[0]
+    van_loan = scipy.linalg.expm(np.block([[-A, np.outer(b, b)], [np.zeros((n, n)), A.T]]) * tf)
+    return A, b, van_loan[n:, n:].T @ van_loan[:n, n:]
+
+
+def reachable_rows(sc: Spacecraft, channel: int, tf: float, scales: Scales) -> np.ndarray:
+    """Rows R (r x nx) with R x = 0 iff the slosh the input reaches at first order is at rest.
+
+    In energy coordinates xi = L^T x_slosh (slosh energy |xi|^2 / 2, Q = L L^T) the slosh modes
+    are orthogonal, and the reachable ones span the range of the Gramian's slosh block
+    L^T W_ss L (eigenvalues above ``REACH_RCOND`` of the largest; by symmetry the rest are exactly
+    zero at first order: identical tanks' difference modes, modes excited only at second order).
+    R = U_r^T L^T, each row scaled to unit largest entry in the scaled variables x / S.
+    """
+    slosh = [n for i in range(len(sc.tanks)) for n in range(sc.tank_slice(i).start, sc.tank_slice(i).stop)]
+    q, E = np.linalg.eigh(slosh_energy_matrix(sc)[np.ix_(slosh, slosh)])
+    L = E * np.sqrt(np.maximum(q, 0.0))
+    W = _gramian(sc, channel, tf)[2][np.ix_(slosh, slosh)]
+    lam, U = np.linalg.eigh(L.T @ W @ L)
+    rows = np.zeros((int(np.sum(lam > REACH_RCOND * lam.max())), sc.nx))
+    rows[:, slosh] = U[:, lam > REACH_RCOND * lam.max()].T @ L.T
+    return rows / np.abs(rows * scales.state).max(axis=1, keepdims=True)
 
 
 def _end_map(sc: Spacecraft, man: Maneuver, tf_ref: float) -> tuple[ca.Function, np.ndarray]:
@@ -243,11 +280,8 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
     cannot reach by symmetry stay at zero). Near-optimal for a fixed-time maneuver of the
     nonlinear model, so IPOPT starts next to its answer.
     """
-    A, B = (np.array(m) for m in sc.jacobians(sc.rest_state(), np.zeros(6), sc.nominal_parameters))
-    b = B[:, man.channel]
+    A, b, gramian = _gramian(sc, man.channel, tf)
     n = A.shape[0]
-    van_loan = scipy.linalg.expm(np.block([[-A, np.outer(b, b)], [np.zeros((n, n)), A.T]]) * tf)
-    gramian = van_loan[n:, n:].T @ van_loan[:n, n:]
     end_map, d = _end_map(sc, dataclasses.replace(man, end="slosh-free"), tf)
     x = ca.SX.sym("x", n)
     C = np.array(ca.Function("C", [x], [ca.jacobian(end_map(x), x)])(sc.rest_state()))
@@ -288,6 +322,8 @@ IDLE_FRACTION = 1e-14
 #: An idle set is accepted if, at the solution, the idle rows' scaled rates and residuals stay
 #: below this (they are dropped from the NLP, so this is checked afterwards).
 IDLE_CHECK = 1e-9
+#: Gramian eigenvalues (energy coordinates) below this fraction of the largest count as unreachable.
+REACH_RCOND = 1e-10
 #: Minimum time: the free-time solve straight from the fixed-time one, at most DIRECT_MAX_ITER
 #: iterations; failing that, bisection on tf until the bracket is this fraction of its upper end, each trial a
 #: fixed-time solve of at most BISECTION_MAX_ITER iterations (a failure counts as infeasible).
@@ -391,7 +427,7 @@ def _collocate(sc: Spacecraft, man: Maneuver, K: int, tf_ref: float, scales: Sca
     if near:  # measured on the two-tank benchmark, K = 200: 17 -> 10 iterations, 24 -> 11 factorisations
         options.update(NEAR_START_IPOPT)
     nlp = transcribe(sc, man.channel, scales, K, man.tf, tf_ref, man.rate_max, man.weights, options,
-                     slosh_energy_matrix(sc), terminal_condition(sc, man, tf_ref), idle)
+                     slosh_energy_matrix(sc), terminal_condition(sc, man, tf_ref, scales), idle)
     lbx, ubx = _bounds(sc, man, nlp.mesh, scales, idle)
     result = nlp.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
     stats = nlp.solver.stats()

@@ -6,7 +6,10 @@ the step shaped by ZV, ZVD and EI shapers on the first lateral x mode of the cou
 (linear modal table), the step shaped by ZVD convolved over all lateral x modes ("multi-zvd"; modes
 closer than 3 % in frequency share one design frequency), the same with ZV ("multi-zv", an addition:
 the shortest shaper that cancels every mode) and the minimum-time optimal maneuver of
-the collocation OCP (|Fx| <= 10 N, every slosh state zero at the end). Layouts: the four of the
+the collocation OCP (|Fx| <= 10 N, the slosh the input reaches at first order at rest at the end:
+``end="reachable"``, docs/derivation.md §16; the slosh-free end on every state asks IPOPT to cancel
+second-order responses and identical tanks' difference modes, and did not converge on the
+four-tank and unequal layouts). Layouts: the four of the
 paper's Fig. 3 (models/paper_layout_*.toml) and two R = 0.4 m tanks filled unequally
 (models/paper_two_tanks_h06.toml, h2 = 0.6 h1). Every driver is judged by a CVODES re-simulation
 of the nonlinear model (:func:`slosh_ocp.maneuver.verify`): residual wall wave after the driver
@@ -18,9 +21,9 @@ a factor in [0.7, 1.3] (the frequencies move with the fill) and applied to the t
 
 The optimal maneuvers are solved in worker processes (one at a time while the main process
 simulates, two at a time afterwards), each under a wall-time budget; a solver failure or an
-exceeded budget is reported in the table, not raised. The collocation mesh has 10 intervals per
-shortest retained slosh period over a 15 s horizon (the library's default
-sizes the mesh for the ~30 s initial guess, which doubles the NLP).
+exceeded budget is reported in the table, not raised. The collocation mesh has the issue's 10
+intervals per shortest retained slosh period over the first (fixed-time) horizon, the shaped
+driver's ~30 s, so 12-15 per period at the answer (the library's default of 20 doubles the NLP).
 
 Writes ``maneuvers.csv``, ``maneuvers.json``, ``robustness.csv``, ``maneuvers.png`` and
 ``robustness.png`` into ``--out``.
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import multiprocessing
 import pathlib
 import sys
@@ -55,10 +59,12 @@ ROBUST_CASES = ("single", "two-unequal")
 #: frequency (their mean): ZVD leaves V < 6e-4 of a unit impulse 1.5 % off its design frequency,
 #: while convolving one ZVD per mode of the four-tank layouts (20 modes) would take 3^20 impulses.
 CLUSTER_SPAN = 0.03
-#: OCP: mesh sized for this horizon (s), IPOPT iterations per Hessian mode, wall-time budgets (s).
-OCP_HORIZON_S = 15.0
-OCP_MAX_ITER = 150
-OCP_BUDGET_S = {"full": 180.0, "quick": 120.0}
+#: OCP: intervals per shortest slosh period over the first horizon, the end condition, IPOPT's
+#: iteration cap per solve, wall-time budgets per maneuver (s).
+OCP_PER_PERIOD = 10
+OCP_END = "reachable"
+OCP_MAX_ITER = 300
+OCP_BUDGET_S = {"full": 900.0, "quick": 300.0}
 #: Residual below this fraction of the step's counts as suppressed (the classic 5 % tolerance).
 TOLERANCE = 0.05
 
@@ -142,9 +148,11 @@ def _ocp_child(model: str, conn) -> None:
     try:
         sc = Spacecraft(load_config(MODELS / model))
         dv = FMAX * PULSE / (sc.config.mass_kg + sc.liquid_mass_kg)
-        sol = ocp.solve(sc, ocp.Maneuver("dv", "x", dv, FMAX, None),
-                        intervals=ocp.intervals_needed(sc, OCP_HORIZON_S), max_iter=OCP_MAX_ITER)
-        conn.send({"ok": True, "status": sol.status, "tf_s": sol.tf, "iterations": sol.iterations,
+        man = ocp.Maneuver("dv", "x", dv, FMAX, None, end=OCP_END)
+        first = ocp.guess_driver(sc, man).end_time
+        sol = ocp.solve(sc, man, intervals=math.ceil(OCP_PER_PERIOD * first / ocp.shortest_period(sc)),
+                        max_iter=OCP_MAX_ITER)
+        conn.send({"ok": True, "status": sol.status, "tf_s": sol.tf, "iterations": sol.iterations, "method": sol.guess,
                    "intervals": sol.intervals, "solve_time_s": sol.solve_time_s,
                    "wall_time_s": time.perf_counter() - start,
                    "times": sol.driver.times.tolist(), "values": sol.driver.values.tolist()})
@@ -325,7 +333,7 @@ def conclusions(rows: list[dict], robust: list[dict], designs: dict[str, dict]) 
                f"excites the y modes at second order, which the x modes of the linear model about rest do not see.")
     opt = [n for n in names if by[n, "optimal"]["status"] == "ok"]
     if opt:
-        out.append("optimal (minimum time, |Fx| <= 10 N, slosh-free end): " + ", ".join(
+        out.append(f"optimal (minimum time, |Fx| <= 10 N, {OCP_END} end): " + ", ".join(
             f"{n} {by[n, 'optimal']['maneuver_time_s']:.2f} s and {by[n, 'optimal']['residual_wave_mm']:.2g} mm "
             f"(multi-zv {by[n, 'multi-zv']['maneuver_time_s']:.2f} s and "
             f"{by[n, 'multi-zv']['residual_wave_mm']:.2g} mm)"
@@ -394,7 +402,8 @@ def main(argv: list[str] | None = None) -> int:
     io.write_text(out / "robustness.csv", _robust_csv(robust))
     io.write_json(out / "maneuvers.json", {
         "fmax_N": FMAX, "pulse_s": PULSE, "ramp_s": RAMP, "cluster_span": CLUSTER_SPAN,
-        "ocp": {"horizon_for_mesh_s": OCP_HORIZON_S, "max_iter": OCP_MAX_ITER, "budget_s": OCP_BUDGET_S[mode]},
+        "ocp": {"intervals_per_period": OCP_PER_PERIOD, "end": OCP_END, "max_iter": OCP_MAX_ITER,
+                "budget_s": OCP_BUDGET_S[mode]},
         "designs": {n: {"liquid_mass_kg": d["liquid_mass_kg"], "dv_mm_s": d["dv_mm_s"],
                         "x_modes_rad_s_zeta": d["modes"], "multi_mode_design_rad_s_zeta": d["multi_mode_design"],
                         "shapers": {s: {"times_s": sh.times.tolist(), "amplitudes": sh.amplitudes.tolist()}

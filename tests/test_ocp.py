@@ -14,7 +14,7 @@ from slosh_ocp.config import load_config, parse_config
 from slosh_ocp.drivers import step
 from slosh_ocp.linear import linearize
 from slosh_ocp.maneuver import slosh_energy, slosh_energy_matrix, verify
-from slosh_ocp.ocp import Maneuver, OCPError, solve, terminal_condition
+from slosh_ocp.ocp import Maneuver, OCPError, reachable_rows, solve, terminal_condition
 from slosh_ocp.shaping import zv, zvd
 from slosh_ocp.spacecraft import Spacecraft
 
@@ -196,6 +196,34 @@ def test_dropping_symmetric_zero_states_keeps_the_optimum(mirrored, monkeypatch)
     caught = solve(mirrored, man, intervals=60)
     assert caught.iterations > full.iterations  # the wrong reduced solve, then the full one
     assert caught.objective == pytest.approx(full.objective, rel=1e-9)
+
+
+def test_reachable_slosh_of_mirrored_identical_tanks(mirrored):
+    """An x push reaches, at first order, the N cosine-family lateral modes of the two tanks moving
+    together (2N states' worth): not the sine or axisymmetric families, nor the tanks' difference."""
+    sc, N = mirrored, mirrored.modes
+    R = reachable_rows(sc, 0, 20.0, Scales(np.ones(sc.nx), np.ones(6), 1.0))
+    assert R.shape[0] == 2 * N
+    one, two = sc.tank_slice(0), sc.tank_slice(1)
+    cosine = [n for n, name in enumerate(sc.state_names) if name.split(".")[-1][0] in "ac" and name[-1] == "1"]
+    assert np.abs(np.delete(R, cosine, axis=1)).max() < 1e-12
+    difference = np.zeros(sc.nx)
+    difference[one] = np.random.default_rng(5).normal(size=one.stop - one.start)
+    difference[two] = difference[one]
+    mirrored_sum = difference.copy()
+    difference[two] *= -1.0
+    assert np.abs(R @ difference).max() < 1e-12 * np.abs(R @ mirrored_sum).max()
+
+
+def test_reachable_end_relaxes_the_slosh_free_end(mirrored):
+    """Only the first-order-reachable slosh at rest at the end: no costlier than every slosh state
+    at rest, and the second-order leftovers are below a micrometre (re-simulated)."""
+    strict = solve(mirrored, Maneuver("dv", "x", 0.05, 10.0, 20.0), intervals=60)
+    relaxed = solve(mirrored, Maneuver("dv", "x", 0.05, 10.0, 20.0, end="reachable"), intervals=60)
+    assert relaxed.objective <= strict.objective * (1 + 1e-9)
+    v = verify(mirrored, relaxed.driver)
+    assert v.residual_wave_max_m < 1e-6
+    assert v.mass_centre_velocity_m_s[0] == pytest.approx(0.05, rel=1e-6)
 
 
 def test_impossible_horizon_is_reported(single):
