@@ -329,6 +329,8 @@ REACH_RCOND = 1e-10
 #: fixed-time solve of at most BISECTION_MAX_ITER iterations (a failure counts as infeasible).
 BISECTION_TOLERANCE = 5e-3
 DIRECT_MAX_ITER = 100
+#: The direct free-time answer is accepted if the fixed-time problem this fraction shorter fails.
+PROBE = 0.02
 BISECTION_MAX_ITER = 60
 #: Newton corrections of the minimum-energy guess's aim on the nonlinear model.
 CORRECTIONS = 2
@@ -538,34 +540,45 @@ def _shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Sca
              max_iter: int) -> _Run:
     """Minimum time from a feasible fixed-time solution ``run`` on one mesh of K intervals.
 
-    First the free-time problem straight from ``run`` (fast when it converges, within
-    ``DIRECT_MAX_ITER`` iterations). Otherwise bisection on tf between the rigid-body bound and ``run.tf``: a fixed-time solve (nearly a
-    convex QP: least effort, near-linear dynamics, box bounds) from the last feasible solution
-    either succeeds (tf feasible) or not. Then the free-time problem is polished from the shortest
-    feasible solution. If the polish fails, the shortest feasible solution is returned (its time is
-    within ``BISECTION_TOLERANCE`` of the bracket's lower end) and ``method`` says so.
+    The free-time problem is nonconvex. First it is solved straight from ``run`` (at most
+    ``DIRECT_MAX_ITER`` iterations); that answer is accepted if the fixed-time problem
+    ``PROBE`` shorter is infeasible (it found no shorter maneuver nearby). Otherwise, from the
+    shortest feasible solution so far: bisection on tf down to the rigid-body bound, each trial a
+    fixed-time solve (nearly a convex QP: least effort, near-linear dynamics, box bounds) from the
+    last feasible solution, a failure counting as infeasible; then the free-time problem is
+    polished from the shortest feasible solution. If the polish fails, that solution is returned
+    (within ``BISECTION_TOLERANCE`` of the bracket's lower end) and ``method`` says so.
     """
+    def trial(tf: float, start: np.ndarray) -> _Run | None:
+        try:
+            w, objective, stats = _collocate(sc, dataclasses.replace(fixed, tf=tf), K, tf, scales, idle, start,
+                                             BISECTION_MAX_ITER, True, "a fixed-time trial")
+        except OCPError as failed:
+            run.iterations += failed.iterations
+            return None
+        run.add(stats)
+        return _Run(w, tf, objective, stats, run.iterations, run.timings)
+
+    best, prefix = run, ""
     try:
         w, objective, stats = _collocate(sc, man, K, run.tf, scales, idle, np.append(run.w, 1.0),
                                          min(max_iter, DIRECT_MAX_ITER), False, "a minimum-time maneuver")
         run.add(stats)
-        return _Run(w[:-1], run.tf * w[-1], objective, stats, run.iterations, run.timings,
-                    "free time directly")
+        direct = _Run(w[:-1], run.tf * w[-1], objective, stats, run.iterations, run.timings, "free time directly")
+        shorter = trial(direct.tf * (1.0 - PROBE), direct.w)
+        if shorter is None:
+            return dataclasses.replace(direct, iterations=run.iterations)
+        best, prefix = shorter, f"free time directly gave {direct.tf:.4g} s, a shorter time was feasible; "
     except OCPError as failed:
         run.iterations += failed.iterations
-    lo, best = shortest_conceivable(sc, man), run
+    lo = shortest_conceivable(sc, man)
     while best.tf - lo > BISECTION_TOLERANCE * best.tf:
         tf = 0.5 * (lo + best.tf)
-        trial = dataclasses.replace(fixed, tf=tf)
-        try:
-            w, objective, stats = _collocate(sc, trial, K, tf, scales, idle, best.w, BISECTION_MAX_ITER, True,
-                                             "a bisection trial")
-        except OCPError as failed:
+        found = trial(tf, best.w)
+        if found is None:
             lo = tf
-            run.iterations += failed.iterations
-            continue
-        run.add(stats)
-        best = _Run(w, tf, objective, stats, run.iterations, run.timings)
+        else:
+            best = found
     try:
         w, objective, stats = _collocate(sc, man, K, best.tf, scales, idle, np.append(best.w, 1.0), max_iter, True,
                                          "a minimum-time maneuver")
@@ -574,9 +587,10 @@ def _shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Sca
         weights = man.weights
         cost = weights.time * best.tf + weights.effort * (best.objective - weights.energy * energy) + weights.energy * energy
         return _Run(best.w, best.tf, cost, best.stats, run.iterations + failed.iterations, run.timings,
-                    f"bisection on tf to {BISECTION_TOLERANCE:g} (free-time polish: {failed.status})")
+                    f"{prefix}bisection on tf to {BISECTION_TOLERANCE:g} (free-time polish: {failed.status})")
     run.add(stats)
-    return _Run(w[:-1], best.tf * w[-1], objective, stats, run.iterations, run.timings, "bisection on tf, polished")
+    return _Run(w[:-1], best.tf * w[-1], objective, stats, run.iterations, run.timings,
+                f"{prefix}bisection on tf, polished")
 
 
 def _timings(stats: dict) -> dict[str, float]:
