@@ -138,7 +138,7 @@ class OCPSolution:
     intervals: int
     t: np.ndarray  #: mesh nodes
     X: np.ndarray  #: (nx, K + 1) states at the nodes (the NLP's prediction)
-    guess: str  #: "minimum-energy" (linear model) or "shaped" (ZVD); minimum time: "fixed-time solution (from ...)"
+    guess: str  #: "minimum-energy" (linear model) or "shaped" (ZVD); minimum time: how tf was found, from what
     timings: dict[str, float]  #: IPOPT's wall seconds per callback (nlp_jac_g, nlp_hess_l, ...)
 
 
@@ -252,8 +252,9 @@ def reachable_rows(sc: Spacecraft, channel: int, tf: float, scales: Scales) -> n
     L = E * np.sqrt(np.maximum(q, 0.0))
     W = _gramian(sc, channel, tf)[2][np.ix_(slosh, slosh)]
     lam, U = np.linalg.eigh(L.T @ W @ L)
-    rows = np.zeros((int(np.sum(lam > REACH_RCOND * lam.max())), sc.nx))
-    rows[:, slosh] = U[:, lam > REACH_RCOND * lam.max()].T @ L.T
+    reached = lam > REACH_RCOND * lam.max()
+    rows = np.zeros((int(reached.sum()), sc.nx))
+    rows[:, slosh] = U[:, reached].T @ L.T
     return rows / np.abs(rows * scales.state).max(axis=1, keepdims=True)
 
 
@@ -306,6 +307,7 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
         target -= np.array(end_map(end)).ravel() - d
     return driver(target)
 
+
 #: IPOPT options when the start is next to the answer (a fixed-time solve from the minimum-energy
 #: input): a small initial barrier parameter; the constraint-Jacobian regularisation from the outset,
 #: since symmetric layouts make it rank-deficient (identical tanks' difference modes cannot be
@@ -324,13 +326,13 @@ IDLE_FRACTION = 1e-14
 IDLE_CHECK = 1e-9
 #: Gramian eigenvalues (energy coordinates) below this fraction of the largest count as unreachable.
 REACH_RCOND = 1e-10
-#: Minimum time: the free-time solve straight from the fixed-time one, at most DIRECT_MAX_ITER
-#: iterations; failing that, bisection on tf until the bracket is this fraction of its upper end, each trial a
-#: fixed-time solve of at most BISECTION_MAX_ITER iterations (a failure counts as infeasible).
-BISECTION_TOLERANCE = 5e-3
+#: Minimum time (:func:`_shorten`): the free-time solve straight from the fixed-time one gets at most
+#: DIRECT_MAX_ITER iterations, and its answer stands if the fixed-time problem PROBE shorter fails;
+#: otherwise bisection on tf until the bracket is BISECTION_TOLERANCE of its upper end, each trial
+#: a fixed-time solve of at most BISECTION_MAX_ITER iterations (a failure counts as infeasible).
 DIRECT_MAX_ITER = 100
-#: The direct free-time answer is accepted if the fixed-time problem this fraction shorter fails.
 PROBE = 0.02
+BISECTION_TOLERANCE = 5e-3
 BISECTION_MAX_ITER = 60
 #: Newton corrections of the minimum-energy guess's aim on the nonlinear model.
 CORRECTIONS = 2
@@ -583,9 +585,9 @@ def _shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Sca
         w, objective, stats = _collocate(sc, man, K, best.tf, scales, idle, np.append(best.w, 1.0), max_iter, True,
                                          "a minimum-time maneuver")
     except OCPError as failed:
-        energy = _end_energy(sc, best.w, K, scales)
-        weights = man.weights
-        cost = weights.time * best.tf + weights.effort * (best.objective - weights.energy * energy) + weights.energy * energy
+        energy, weights = _end_energy(sc, best.w, K, scales), man.weights
+        effort = best.objective - weights.energy * energy  # the trial's cost has effort weight 1
+        cost = weights.time * best.tf + weights.effort * effort + weights.energy * energy
         return _Run(best.w, best.tf, cost, best.stats, run.iterations + failed.iterations, run.timings,
                     f"{prefix}bisection on tf to {BISECTION_TOLERANCE:g} (free-time polish: {failed.status})")
     run.add(stats)
