@@ -107,6 +107,10 @@ class Mesh:
     def tf_index(self) -> int:
         return self.points * self.block
 
+    def blocks(self, w: np.ndarray) -> np.ndarray:
+        """The point blocks of a numeric ``w``: (points, block), row j = z_j."""
+        return w[:self.points * self.block].reshape(self.points, self.block)
+
 
 def point_function(sc: Spacecraft, channel: int, scales: Scales) -> ca.Function:
     """``phi(z) = [xdot / S, residual / S_r]`` of one point, in scaled variables."""

@@ -78,7 +78,7 @@ def verify(sc: Spacecraft, driver: Driver, dt: float = 0.05, coast: float | None
     final = traj.x[k_end]
     momentum = np.array(sc.invariants(final, sc.nominal_parameters)[1]).ravel()
     return Verification(traj, float(end), residual, slosh_energy(sc, final), peak, final,
-                        momentum / (sc.config.mass_kg + sc.liquid_mass_kg))
+                        momentum / sc.total_mass_kg)
 
 
 def write_maneuver(out_dir, v: Verification, driver: Driver, doc: dict[str, Any], title: str) -> dict[str, Any]:

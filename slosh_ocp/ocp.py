@@ -34,7 +34,7 @@ import scipy.linalg
 from .drivers import AXES, Driver, combine, step
 from .shaping import zvd
 from .collocation import ACCEL_STATES, Idle, Mesh, Objective, Scales, Terminal, transcribe
-from .maneuver import slosh_energy_matrix
+from .maneuver import slosh_energy, slosh_energy_matrix
 from .simulate import simulate_rk4
 from .spacecraft import Spacecraft
 
@@ -148,8 +148,9 @@ def shortest_period(sc: Spacecraft) -> float:
     return 2.0 * math.pi / top
 
 
-def intervals_needed(sc: Spacecraft, tf: float) -> int:
-    return max(20, math.ceil(INTERVALS_PER_PERIOD * tf / shortest_period(sc)))
+def intervals_needed(sc: Spacecraft, tf: float, per_period: int = INTERVALS_PER_PERIOD) -> int:
+    """Mesh intervals for a horizon of ``tf`` (s): ``per_period`` per shortest slosh period, at least 20."""
+    return max(20, math.ceil(per_period * tf / shortest_period(sc)))
 
 
 def _first_mode(sc: Spacecraft) -> float:
@@ -168,7 +169,7 @@ def guess_driver(sc: Spacecraft, man: Maneuver) -> Driver:
     shaper = zvd(_first_mode(sc))
     if man.kind == "dv":
         level = 0.5 * man.umax * math.copysign(1.0, man.amount)
-        pulse = (sc.config.mass_kg + sc.liquid_mass_kg) * abs(man.amount) / (0.5 * man.umax)
+        pulse = sc.total_mass_kg * abs(man.amount) / (0.5 * man.umax)
         return shaper.apply(step(level, pulse, man.axis))
     J = _axis_inertia(sc, man.axis)
     half = math.sqrt(abs(man.amount) * J / (0.5 * man.umax))  # bang-bang at half the bound
@@ -216,8 +217,7 @@ def terminal_condition(sc: Spacecraft, man: Maneuver, tf_ref: float,
     x = ca.SX.sym("x", sc.nx)
     invariants = sc.invariants(x, sc.nominal_parameters)
     if man.kind == "dv":
-        total = sc.config.mass_kg + sc.liquid_mass_kg
-        value = invariants[1][AXES[man.axis]] / (total * abs(man.amount))
+        value = invariants[1][AXES[man.axis]] / (sc.total_mass_kg * abs(man.amount))
         target = np.array([math.copysign(1.0, man.amount)])
     else:
         value = invariants[2] / (_axis_inertia(sc, man.axis) * abs(man.amount) / tf_ref)
@@ -411,7 +411,7 @@ def _idle(values: np.ndarray, groups: list[list[int]]) -> tuple[int, ...]:
 def _idle_motion(sc: Spacecraft, w: np.ndarray, mesh: Mesh, scales: Scales, man: Maneuver, idle: Idle) -> float:
     """Largest scaled rate of change (idle states) or equation residual (idle accelerations) at
     the solution's points: about zero if they are idle by symmetry, O(1) if not."""
-    blocks = w[:mesh.points * mesh.block].reshape(mesh.points, mesh.block)
+    blocks = mesh.blocks(w)
     x, w_dot = blocks[:, :sc.nx] * scales.state, blocks[:, sc.nx:sc.nx + 6] * scales.accel
     u = np.zeros((mesh.points, 6))
     u[:, man.channel] = man.umax * blocks[:, -1]
@@ -460,7 +460,7 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
     """
     start = time.perf_counter()
     if man.kind == "dv" and man.tf is not None:
-        needed = (sc.config.mass_kg + sc.liquid_mass_kg) * abs(man.amount)
+        needed = sc.total_mass_kg * abs(man.amount)
         if man.umax * man.tf < needed:
             raise OCPError(
                 f"the horizon is too short: the largest impulse Fmax * tf = {man.umax * man.tf:.6g} N s is below "
@@ -481,7 +481,7 @@ def solve(sc: Spacecraft, man: Maneuver, intervals: int | None = None, max_iter:
         run.iterations += wrong
     if man.tf is None:
         guess = f"{run.method}, from the fixed-time solution at {tf_ref:.4g} s (from {guess})"
-    blocks = run.w.reshape(2 * K + 1, sc.nx + 7)
+    blocks = Mesh(sc.nx, K, False).blocks(run.w)
     t = run.tf / K * np.arange(K + 1)
     values = np.zeros((K + 2, 6))
     values[:-1, man.channel] = man.umax * blocks[0::2, -1]
@@ -525,16 +525,14 @@ def _staged(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, tf_ref: floa
 
 def _end_energy(sc: Spacecraft, w: np.ndarray, K: int, scales: Scales) -> float:
     """Slosh energy (J) at the last point of the scaled points ``w``."""
-    mesh = Mesh(sc.nx, K, False)
-    x = w[mesh.state(mesh.points - 1, 0):mesh.state(mesh.points - 1, 0) + sc.nx] * scales.state
-    return float(0.5 * x @ slosh_energy_matrix(sc) @ x)
+    return slosh_energy(sc, Mesh(sc.nx, K, False).blocks(w)[-1, :sc.nx] * scales.state)
 
 
 def shortest_conceivable(sc: Spacecraft, man: Maneuver) -> float:
     """Rigid-body lower bound on the maneuver time (s): the impulse at the bound for a dv,
     bang-bang at the bound for a slew (liquid frozen)."""
     if man.kind == "dv":
-        return (sc.config.mass_kg + sc.liquid_mass_kg) * abs(man.amount) / man.umax
+        return sc.total_mass_kg * abs(man.amount) / man.umax
     return 2.0 * math.sqrt(abs(man.amount) * _axis_inertia(sc, man.axis) / man.umax)
 
 

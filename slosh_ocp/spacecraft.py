@@ -159,6 +159,11 @@ class Spacecraft:
     def liquid_mass_kg(self) -> float:
         return float(sum(t.liquid_mass_kg for t in self.tanks))
 
+    @property
+    def total_mass_kg(self) -> float:
+        """Main body plus all the liquid, m0 + m_L (kg)."""
+        return self.config.mass_kg + self.liquid_mass_kg
+
     @cached_property
     def liquid_schur(self) -> np.ndarray:
         """Sum over tanks of the 6x6 fixed-liquid blocks (slosh eliminated)."""

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import multiprocessing
 import pathlib
 import sys
@@ -147,11 +146,10 @@ def _ocp_child(model: str, conn) -> None:
     start = time.perf_counter()
     try:
         sc = Spacecraft(load_config(MODELS / model))
-        dv = FMAX * PULSE / (sc.config.mass_kg + sc.liquid_mass_kg)
+        dv = FMAX * PULSE / sc.total_mass_kg
         man = ocp.Maneuver("dv", "x", dv, FMAX, None, end=OCP_END)
         first = ocp.guess_driver(sc, man).end_time
-        sol = ocp.solve(sc, man, intervals=math.ceil(OCP_PER_PERIOD * first / ocp.shortest_period(sc)),
-                        max_iter=OCP_MAX_ITER)
+        sol = ocp.solve(sc, man, intervals=ocp.intervals_needed(sc, first, OCP_PER_PERIOD), max_iter=OCP_MAX_ITER)
         conn.send({"ok": True, "status": sol.status, "tf_s": sol.tf, "iterations": sol.iterations, "method": sol.guess,
                    "intervals": sol.intervals, "solve_time_s": sol.solve_time_s,
                    "wall_time_s": time.perf_counter() - start,
@@ -381,7 +379,7 @@ def main(argv: list[str] | None = None) -> int:
             shapers = design_shapers(modes)
             designs[name] = {
                 "liquid_mass_kg": sc.liquid_mass_kg,
-                "dv_mm_s": 1e3 * FMAX * PULSE / (sc.config.mass_kg + sc.liquid_mass_kg),
+                "dv_mm_s": 1e3 * FMAX * PULSE / sc.total_mass_kg,
                 "modes": modes, "multi_mode_design": clustered(modes), "shapers": shapers}
             log(f"[{name}] {len(modes)} lateral x modes, first {modes[0][0]:.4f} rad/s; multi-zvd on "
                 f"{len(clustered(modes))} frequencies, {shapers['multi-zvd'].times.size} impulses")
