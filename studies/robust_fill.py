@@ -23,10 +23,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from slosh_ocp.analysis.linear import linearize
-from slosh_ocp.design.robust import design_robust
+from slosh_ocp.design.robust import design_robust, final_state_map
 from slosh_ocp.design.shaped import shape_command
 from slosh_ocp.design.verify import verify
 from slosh_ocp.model.config import load_config
+from slosh_ocp.model.names import BODY_SIZE
 from slosh_ocp.model.spacecraft import Spacecraft
 from slosh_ocp.output import files
 from slosh_ocp.sim.drivers import step
@@ -57,9 +58,11 @@ def main() -> None:
     for name, driver in drivers.items():
         for h in TEST_FILLS:
             v = verify(sc, driver, p=at[h])
-            results[name].append({"fill_m": float(h), "residual_wave_max_m": v.residual_wave_max_m,
-                                  "residual_slosh_energy_J": v.residual_slosh_energy_J,
-                                  "maneuver_time_s": v.maneuver_time_s})
+            row = {"fill_m": float(h), "residual_wave_max_m": v.residual_wave_max_m,
+                   "residual_slosh_energy_J": v.residual_slosh_energy_J, "maneuver_time_s": v.maneuver_time_s}
+            if name == "robust":
+                row.update(reachable_split(sc, at[h], v.final_state[BODY_SIZE:], robust.driver))
+            results[name].append(row)
     doc = {"model": str(MODEL), "dv_m_s": args.dv, "fmax_N": FMAX, "design_fill_m": DESIGN_FILL,
            "robust_fills_m": ROBUST_FILLS.tolist(), "robust_tf_s": args.tf, "robust_status": robust.status,
            "results": results}
@@ -72,7 +75,25 @@ def main() -> None:
     files.write_json(out / "robust_fill.json", doc)
     files.save_figure(out / "robust_fill.png", figure(doc, TEST_FILLS))
     print("\n".join(csv))
+    print("robust, slosh state left at the driver's end (reachable | unreachable at first order | linear "
+          "prediction): " + ", ".join(f"{r['fill_m']:.2f} m {r['slosh_state_reachable_norm']:.2e} | "
+                                      f"{r['slosh_state_unreachable_norm']:.2e} | "
+                                      f"{r['slosh_state_linear_prediction_norm']:.2e}" for r in results["robust"]))
     print("maneuver times (s): " + ", ".join(f"{n} {results[n][0]['maneuver_time_s']:.2f}" for n in drivers))
+
+
+def reachable_split(sc: Spacecraft, p: np.ndarray, slosh: np.ndarray, driver) -> dict:
+    """The slosh state left at the driver's end (nonlinear, CVODES), split into the directions the
+    x force reaches at first order at this fill (the range of its final-state map) and the rest,
+    and the linearisation's own prediction of it."""
+    lin = linearize(sc, p=p)
+    G = final_state_map(lin.A, lin.B[:, 0], driver.end_time, driver.times.size - 1)[BODY_SIZE:]
+    U, s, _ = np.linalg.svd(G, full_matrices=False)
+    U = U[:, s > 1e-9 * s[0]]
+    reached = U @ (U.T @ slosh)
+    return {"slosh_state_reachable_norm": float(np.linalg.norm(reached)),
+            "slosh_state_unreachable_norm": float(np.linalg.norm(slosh - reached)),
+            "slosh_state_linear_prediction_norm": float(np.linalg.norm(G @ driver.values[:, 0]))}
 
 
 def figure(doc: dict, fills: np.ndarray) -> plt.Figure:

@@ -10,10 +10,10 @@ discretisation by the matrix exponential, docs/derivation.md §21):
     x_j(tf) = sum_k G_jk u_k.
 
 Constraints: at every fill point the slosh it can reach is zero at tf (the reachable end: the
-stacked slosh rows of all models, orthonormalised, their numerically null directions dropped), and
-the impulse is that of the maneuver at the design point, ``M_design dv`` (a same input cannot give
-the same Delta-v to vehicles of different mass). Cost: the effort ``int (u / umax)^2 dt``. A
-convex QP, solved by IPOPT. The nonlinear model re-simulated at each point judges the result
+stacked slosh rows of all models, orthonormalised, the directions below :data:`RANK_TOL` of the
+largest dropped), and the impulse is that of the maneuver at the design point, ``M_design dv``
+(a same input cannot give the same Delta-v to vehicles of different mass). Cost: the effort
+``int (u / umax)^2 dt``. A convex QP, solved by IPOPT. The nonlinear model re-simulated at each point judges the result
 (:func:`slosh_ocp.design.verify.verify`).
 """
 from __future__ import annotations
@@ -30,8 +30,13 @@ from ..model.names import AXES, BODY_SIZE
 from ..model.spacecraft import Spacecraft
 from ..sim.drivers import Driver
 
-#: Singular values of the stacked end conditions below this fraction of the largest are dropped.
-RANK_TOL = 1e-9
+#: Singular values of the stacked end conditions below this fraction of the largest are dropped: in
+#: such a direction an input of the knots' size leaves at most this fraction of the largest slosh
+#: response, while demanding it be zero forces large inputs. With five equal fills of the two
+#: identical tanks (tf 30 s, K 200) the stacked conditions fall from 1.8e-3 to 4e-4, 1e-4, 4e-6,
+#: 2e-7 and 1.6e-9: at 1e-9 IPOPT finds the problem infeasible within 10 N, at 1e-6 it keeps 22 and
+#: the re-simulated residual wave is 1.3e-8 to 3.8e-8 m (docs/derivation.md §21).
+RANK_TOL = 1e-6
 
 
 @dataclass(frozen=True)
