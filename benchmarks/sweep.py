@@ -6,7 +6,7 @@ keeps them. Two dispersions:
 
 * ``body``: the main body's mass and inertia (normal, 5 % standard deviation): the runtime
   parameters of today's model, so every case runs on one model per worker, compiled to C once
-  (CasADi JIT) -- what every dispersion gets once fills and thrust become runtime parameters;
+  (compiled C) -- what every dispersion gets once fills and thrust become runtime parameters;
 * ``fill-thrust``: both fill depths (normal, 2 %, tank bottoms kept in place) and the apparent
   acceleration g (normal, 5 %): every case is a new structure, so each builds its model (tank
   matrices, Young–Laplace meniscus, CasADi functions) and runs in the virtual machine.
@@ -20,7 +20,7 @@ Measured, each as the wall time of the whole call (cluster start, cases, report)
 * ``run_sweep`` on a local Dask cluster of 1 and of 2 worker processes.
 
 Then the per-case cost of a new structure, in this process: model build, RK4 propagator build,
-the 10 000 steps, and the JIT compile and run of the propagator. The ratio column is the
+the 10 000 steps, and the compile and run of the propagator. The ratio column is the
 speed-up against one by one through ``simulate`` (library). The machine's load average is printed:
 other processes share the cores.
 
@@ -31,7 +31,6 @@ other processes share the cores.
 from __future__ import annotations
 
 import argparse
-import gc
 import os
 import pathlib
 import statistics
@@ -39,6 +38,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from unittest import mock
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -46,10 +46,10 @@ import pyarrow.parquet as pq
 from slosh_ocp.model.config import parse_config, read_document
 from slosh_ocp.model.spacecraft import Spacecraft
 from slosh_ocp.output.files import write_json
+from slosh_ocp.sim.compiled import CACHE_ENV
 from slosh_ocp.sim.drivers import step
-from slosh_ocp.sim.simulate import in_place, rk4_states, simulate
+from slosh_ocp.sim.simulate import propagator, rk4_states, simulate
 from slosh_ocp.sweep import define_sweep, run_sweep
-from slosh_ocp.sweep.models import compiled_propagator
 from slosh_ocp.sweep.spec import applied
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -114,17 +114,16 @@ def structure_costs() -> dict[str, float]:
     sc = Spacecraft(parse_config(doc, "bench"))
     out["model build (tanks, meniscus)"] = time.perf_counter() - start
     driver = step(10.0, 10.0, "x")
-    first = rk4_states(sc, driver, 100.0, 0.01)[3]  # builds the propagator, then steps
-    out["10 000 RK4 steps (VM)"] = min(rk4_states(sc, driver, 100.0, 0.01)[3] for _ in range(2))
-    out["RK4 propagator build (VM)"] = first - out["10 000 RK4 steps (VM)"]
-    with tempfile.TemporaryDirectory() as tmp:
+    start = time.perf_counter()
+    propagator(sc, "vm")
+    out["RK4 propagator build (VM)"] = time.perf_counter() - start
+    out["10 000 RK4 steps (VM)"] = min(rk4_states(sc, driver, 100.0, 0.01, engine="vm")[3] for _ in range(2))
+    with tempfile.TemporaryDirectory() as tmp, mock.patch.dict(os.environ, {CACHE_ENV: tmp}):  # empty cache
         start = time.perf_counter()
-        compiled = in_place(compiled_propagator(sc, 5000, tmp))
-        out["RK4 propagator JIT compile (cc -O1)"] = time.perf_counter() - start
-        jit = lambda s, n, f=compiled: f  # noqa: E731 -- bound now: the name is deleted below
-        out["10 000 RK4 steps (JIT)"] = min(rk4_states(sc, driver, 100.0, 0.01, None, None, jit)[3] for _ in range(3))
-        del compiled, jit  # CasADi removes its files as the Function goes: before the folder does
-        gc.collect()
+        propagator(sc, "compiled")
+        out["RK4 propagator compile (cc -O1)"] = time.perf_counter() - start
+        out["10 000 RK4 steps (compiled)"] = min(rk4_states(sc, driver, 100.0, 0.01, engine="compiled")[3]
+                                                 for _ in range(3))
     return out
 
 

@@ -1,13 +1,26 @@
 """Shared factories for tests: the paper's liquid and environment, tanks of any surface; markers."""
 from __future__ import annotations
 
+import atexit
 import copy
 import math
+import os
 import pathlib
+import shutil
 import sys
+import tempfile
 from typing import Any
 
 import pytest
+
+#: The suite steps RK4 in CasADi's virtual machine (compiling each of its many ad-hoc models would
+#: cost seconds apiece); tests/test_compiled.py runs the compiled engine, the default, and checks
+#: it against the virtual machine. Compiled libraries go to a folder of this run, never the
+#: user's cache. Subprocesses (the command-line tests) inherit both.
+os.environ.setdefault("SLOSH_OCP_ENGINE", "vm")
+if "SLOSH_OCP_CACHE" not in os.environ:
+    os.environ["SLOSH_OCP_CACHE"] = tempfile.mkdtemp(prefix="slosh-ocp-test-cache-")
+    atexit.register(shutil.rmtree, os.environ["SLOSH_OCP_CACHE"], True)
 
 from slosh_ocp.codegen.generate import compiler
 from slosh_ocp.model.config import MISSING

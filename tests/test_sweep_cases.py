@@ -36,7 +36,7 @@ def test_compiled_and_virtual_machine_runs_agree():
                          vary=["spacecraft.mass=700,900"])
     vm = run_case(sweep.context(), 0, sweep.plan.values[0], compile=False)
     jit = run_case(sweep.context(), 0, sweep.plan.values[0], compile=True)
-    assert (vm["engine"], jit["engine"]) == ("vm", "jit") and vm["error"] is None and jit["error"] is None
+    assert (vm["engine"], jit["engine"]) == ("vm", "compiled") and vm["error"] is None and jit["error"] is None
     for name, value in vm["metrics"].items():
         assert jit["metrics"][name] == pytest.approx(value, rel=1e-12, abs=1e-15), name
     assert np.allclose(jit["series"]["wave_t1_m"], vm["series"]["wave_t1_m"], rtol=1e-12, atol=1e-15)

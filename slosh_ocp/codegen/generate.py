@@ -25,7 +25,6 @@ from __future__ import annotations
 import os
 import pathlib
 import re
-import shutil
 import subprocess
 import tempfile
 import time
@@ -39,6 +38,7 @@ from ..errors import CodegenError, SimulationError
 from ..model.names import c_identifier
 from ..model.spacecraft import Spacecraft
 from ..output import files
+from ..sim.compiled import compiler
 from ..sim.simulate import rk4_step, shadowed
 from .harness import harness_source, makefile_text, parameter_ranges, readme_text
 
@@ -185,11 +185,6 @@ def generate_c(sc: Spacecraft, out_dir: str | os.PathLike, steps: int = 100, bui
     if built is not None:
         built = Built(out / built.library.name, built.loaded, built.seconds)
     return Generated(out, model, funcs, names, steps, sc.nominal_parameters, ranges, built)
-
-
-def compiler() -> str | None:
-    """The system C compiler (``$CC`` or ``cc``), or None."""
-    return shutil.which(os.environ.get("CC", "cc"))
 
 
 def build_c(gen: Generated, jacobians: bool = True) -> Built:

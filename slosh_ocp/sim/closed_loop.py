@@ -19,9 +19,11 @@ import numpy as np
 from ..errors import SimulationError
 from ..model.spacecraft import Spacecraft
 from ..physics.body import mrp_shadow
+from .compiled import check_engine, default_engine
 from .control import Controller, python_errors
 from .drivers import Driver
-from .simulate import CHUNK, INTEGRATORS, Trajectory, _check_state, _propagator, step_count, trajectory_outputs
+from .simulate import INTEGRATORS, Trajectory, _check_state, _propagator, step_count, trajectory_outputs
+from .stepping import Repeated
 
 
 def _symbolic(ctrl: Controller) -> type:
@@ -91,44 +93,37 @@ def _commands(ctrl: Controller, t: np.ndarray, x: np.ndarray, xc: np.ndarray) ->
     return np.array(f(t[None, :], x.T, xc.T.reshape(ctrl.nc, t.size))).T
 
 
+@lru_cache(maxsize=8)
+def _stepper(sc: Spacecraft, ctrl: Controller, engine: str, per_sample: int | None) -> Repeated:
+    """The :class:`Repeated` of the continuous loop's RK4 step (``per_sample`` None) or of one
+    sample period of ``per_sample`` steps, in ``engine``."""
+    if per_sample is None:
+        return Repeated(closed_loop_step(sc, ctrl), engine)
+    return Repeated(sampled_step(sc, ctrl, per_sample), engine, inner=per_sample)
+
+
 def _rk4(sc: Spacecraft, driver: Driver, ctrl: Controller, steps: int, dt: float, x0: np.ndarray,
-         p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """States (steps + 1, nx) and applied inputs (steps + 1, 6) by RK4."""
+         p: np.ndarray, engine: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """States (steps + 1, nx), applied inputs (steps + 1, 6) by RK4 and the engine that stepped them."""
     U0, Um, U1 = driver.rk4_samples(dt, steps)
     t = dt * np.arange(steps + 1)
     z = np.concatenate([x0, np.zeros(ctrl.nc)])
     if ctrl.sample_time is None:
-        states, done = [z[:, None]], 0
-        while done < steps:
-            n = min(CHUNK, steps - done)
-            sl = slice(done, done + n)
-            run = closed_loop_step(sc, ctrl).mapaccum("closed_loop", n)
-            Z = run(states[-1][:, -1], t[None, sl], U0[sl].T, Um[sl].T, U1[sl].T, np.tile(p[:, None], (1, n)),
-                    np.full((1, n), dt))
-            states.append(np.array(Z))
-            done += n
-        Z = np.hstack(states).T
+        run = _stepper(sc, ctrl, engine, None)
+        Z = run(z, t[:-1], U0, Um, U1, np.tile(p, (steps, 1)), np.full(steps, dt))[0]
+        Z = np.vstack([z, Z])
         u = np.vstack([U0, U1[-1:]]) + _commands(ctrl, t, Z[:, :sc.nx], Z[:, sc.nx:])
-        return Z[:, :sc.nx], u
+        return Z[:, :sc.nx], u, run.engine
     m = steps_per_sample(ctrl, dt)
     if steps % m:
         raise SimulationError("simulate", "duration", steps * dt, "must be a whole number of the controller's "
                               f"sample_time = {ctrl.sample_time!r} s")
-    samples, per_call = steps // m, max(1, CHUNK // m)
-    xs, held, done = [x0[None, :]], [], 0
-    while done < samples:
-        n = min(per_call, samples - done)
-        sl = slice(done * m, (done + n) * m)
-        run = sampled_step(sc, ctrl, m).mapaccum("closed_loop_sampled", n)
-        Z, X, Uc = run(z, t[None, done * m:(done + n) * m:m], U0[sl].T, Um[sl].T, U1[sl].T,
-                       np.tile(p[:, None], (1, n)), np.full((1, n), dt))
-        z = np.array(Z)[:, -1]
-        xs.append(np.array(X).T)
-        held.append(np.repeat(np.array(Uc).T, m, axis=0))
-        done += n
-    uc = np.vstack(held)
+    samples = steps // m
+    run = _stepper(sc, ctrl, engine, m)
+    _, X, Uc = run(z, t[:-1:m], U0, Um, U1, np.tile(p, (samples, 1)), np.full(samples, dt))
+    uc = np.repeat(Uc, m, axis=0)
     u = np.vstack([U0 + uc, U1[-1:] + uc[-1:]])
-    return np.vstack(xs), u
+    return np.vstack([x0, X]), u, run.engine
 
 
 def _cvodes_dae(sc: Spacecraft, ctrl: Controller) -> dict:
@@ -203,12 +198,14 @@ def _cvodes(sc: Spacecraft, driver: Driver, ctrl: Controller, times: np.ndarray,
 
 def simulate_closed_loop(sc: Spacecraft, driver: Driver, controller: Controller, duration: float, dt: float,
                          x0: np.ndarray | None = None, p: np.ndarray | None = None, integrator: str = "rk4",
-                         tol: float = 1e-12) -> Trajectory:
+                         tol: float = 1e-12, engine: str | None = None) -> Trajectory:
     """The spacecraft under ``driver`` plus ``controller`` from ``x0`` (rest by default), sampled
     every ``dt`` seconds; ``integrator`` "rk4" (step dt) or "cvodes" (tolerance ``tol``). The
-    trajectory's ``u`` is the applied input, driver plus saturated command."""
+    trajectory's ``u`` is the applied input, driver plus saturated command. RK4 steps in
+    ``engine`` ("compiled" or "vm", :func:`slosh_ocp.sim.simulate.simulate`)."""
     if integrator not in INTEGRATORS:
         raise SimulationError("simulate", "integrator", integrator, f"must be one of {', '.join(INTEGRATORS)}")
+    engine = default_engine() if engine is None else check_engine(engine)
     steps = step_count(duration, dt)
     x0 = _check_state(sc, x0)
     p = sc.nominal_parameters if p is None else np.asarray(p, float)
@@ -219,10 +216,12 @@ def simulate_closed_loop(sc: Spacecraft, driver: Driver, controller: Controller,
                                   f"sample_time = {controller.sample_time!r} s")
     start = time.perf_counter()
     t = dt * np.arange(steps + 1)
+    used = "vm"
     with python_errors(controller):
         if integrator == "rk4":
-            x, u = _rk4(sc, driver, controller, steps, dt, x0, p)
+            x, u, used = _rk4(sc, driver, controller, steps, dt, x0, p, engine)
         else:
             x, u = _cvodes(sc, driver, controller, t, x0, p, tol)
     run_time = time.perf_counter() - start
-    return Trajectory(t, x, u, trajectory_outputs(sc, t, x, u, p), sc.state_names, sc.output_names, run_time)
+    return Trajectory(t, x, u, trajectory_outputs(sc, t, x, u, p, engine), sc.state_names, sc.output_names,
+                      run_time, engine=used)

@@ -21,9 +21,11 @@ from scipy.integrate import cumulative_trapezoid
 from ..errors import SimulationError
 from ..model.parametric import TankLayout
 from ..model.spacecraft import Spacecraft
+from .compiled import check_engine, default_engine
 from .drivers import Driver
 from .inertial import inertial_translation
-from .simulate import CHUNK, Trajectory, _check_state, rk4_step, shadowed, step_count, trajectory_outputs
+from .simulate import Trajectory, _check_state, rk4_step, shadowed, step_count, trajectory_outputs
+from .stepping import Repeated
 
 #: Standard gravity (m/s^2) of the specific impulse.
 G0 = 9.80665
@@ -155,9 +157,12 @@ def _isp_masses(sc: Spacecraft, burn: Burn, p0, values, m0: np.ndarray, t: np.nd
 
 
 def simulate_burn(sc: Spacecraft, driver: Driver, duration: float, dt: float, burn: Burn,
-                  x0: np.ndarray | None = None, p: np.ndarray | None = None) -> BurnRun:
+                  x0: np.ndarray | None = None, p: np.ndarray | None = None, engine: str | None = None) -> BurnRun:
     """RK4 over ``duration`` s (steps ``dt``) from ``x0`` while ``burn`` drains the tanks from the
-    parameters ``p`` (default nominal). A fill leaving its declared range is a :class:`SimulationError`."""
+    parameters ``p`` (default nominal), stepped by compiled C or the virtual machine (``engine``, as
+    :func:`slosh_ocp.sim.simulate.simulate`). A fill leaving its declared range is a
+    :class:`SimulationError`."""
+    engine = default_engine() if engine is None else check_engine(engine)
     _check(sc, burn)
     steps = step_count(duration, dt)
     x0 = _check_state(sc, x0)
@@ -168,20 +173,15 @@ def simulate_burn(sc: Spacecraft, driver: Driver, duration: float, dt: float, bu
     P_edges, P_mid = P[:steps + 1], P[steps + 1:]
     _check_ranges(sc, t, P_edges)
     U0, Um, U1 = driver.rk4_samples(dt, steps)
-    states = [x0[:, None]]
-    done = 0
-    while done < steps:
-        n = min(CHUNK, steps - done)
-        sl = slice(done, done + n)
-        X = _propagator(sc, n)(states[-1][:, -1], U0[sl].T, Um[sl].T, U1[sl].T, P_edges[sl].T, P_mid[sl].T,
-                                P_edges[done + 1:done + n + 1].T, np.full((1, n), dt))
-        states.append(np.array(X))
-        done += n
-    x = np.hstack(states).T
+    run = _stepper(sc, engine)
+    X = run(x0, U0, Um, U1, P_edges[:-1], P_mid, P_edges[1:], np.full(steps, dt))[0]
+    x = np.vstack([x0, X])
     u = np.vstack([U0, U1[-1:]])
     run_time = time.perf_counter() - start
-    y = trajectory_outputs(sc, t, x, u, P_edges)
-    traj = Trajectory(t, x, u, y, sc.state_names, sc.output_names, run_time, inertial_translation(sc, t, x, P_edges))
+    y = trajectory_outputs(sc, t, x, u, P_edges, engine)
+    traj = Trajectory(t, x, u, y, sc.state_names, sc.output_names, run_time,
+                      inertial_translation(sc, t, x, P_edges, engine),
+                      run.engine)
     values = sc.mission._values.map(t.size)(P_edges.T)
     liquid_row = TankLayout(sc.modes).scalar("liquid_mass")
     data = np.array(values[3])  # (Q, tanks * n)
@@ -203,6 +203,6 @@ def _check_ranges(sc: Spacecraft, t: np.ndarray, P: np.ndarray) -> None:
 
 
 @lru_cache(maxsize=8)
-def _propagator(sc: Spacecraft, steps: int) -> ca.Function:
-    """RK4 steps with parameters varying within each step and the MRP shadow switch, over ``steps`` steps."""
-    return shadowed(rk4_step(sc.dynamics, "slosh_rk4_burn", varying=True)).mapaccum("slosh_burn", steps)
+def _stepper(sc: Spacecraft, engine: str) -> Repeated:
+    """RK4 steps with parameters varying within each step and the MRP shadow switch, in ``engine``."""
+    return Repeated(shadowed(rk4_step(sc.dynamics, "slosh_rk4_burn", varying=True), "slosh_rk4_burn_shadow"), engine)

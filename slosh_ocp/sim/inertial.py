@@ -16,21 +16,32 @@ quadratures of the sampled attitude (scipy), fourth order in the sample interval
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.integrate import cumulative_simpson
 
 from ..model.spacecraft import Spacecraft
+from .compiled import check_engine, default_engine
+from .stepping import Repeated
 
 
-def inertial_translation(sc: Spacecraft, t: np.ndarray, x: np.ndarray, p: np.ndarray) -> np.ndarray:
+@lru_cache(maxsize=16)
+def _translation(sc: Spacecraft, engine: str) -> Repeated:
+    return Repeated(sc.translation, engine, accumulate=False)
+
+
+def inertial_translation(sc: Spacecraft, t: np.ndarray, x: np.ndarray, p: np.ndarray,
+                         engine: str | None = None) -> np.ndarray:
     """(n, 9) columns of :data:`slosh_ocp.model.names.INERTIAL_COLUMNS` along the trajectory
     ``x`` (n, nx) sampled at ``t`` (n,) with parameters ``p``: the mass centre's displacement (m)
     and velocity (m/s) in inertial axes since t = 0, the thrust's Delta-v included, and that
-    Delta-v (m/s). ``p`` is (np,) or (n, np), one row per sample (a draining tank)."""
+    Delta-v (m/s). ``p`` is (np,) or (n, np), one row per sample (a draining tank). ``engine``:
+    compiled C or the virtual machine (None: the default engine)."""
     n = t.size
-    p = np.asarray(p, float)
-    columns = np.tile(p[:, None], (1, n)) if p.ndim == 1 else p.T
-    offset, velocity, acceleration = (np.array(v).T for v in sc.translation.map(n)(x.T, columns))
+    P = np.broadcast_to(np.asarray(p, float), (n, sc.np))
+    engine = default_engine() if engine is None else check_engine(engine)
+    offset, velocity, acceleration = _translation(sc, engine)(x, P)
     if n == 1:
         return np.hstack([np.zeros((1, 3)), velocity, np.zeros((1, 3))])
     dv = cumulative_simpson(acceleration, x=t, axis=0, initial=0.0)

@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import math
 import re
-import threading
 import time
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -32,8 +31,10 @@ from ..model.attribution import attribute
 from ..model.names import INERTIAL_COLUMNS, wave_indices
 from ..model.spacecraft import Spacecraft
 from ..physics.body import mrp_shadow
+from .compiled import check_engine, default_engine
 from .drivers import Driver
 from .inertial import inertial_translation
+from .stepping import Repeated
 
 #: RK4 steps per mapaccum call (longer runs are chained; CasADi builds 10^4-step maps slowly).
 CHUNK = 5000
@@ -66,6 +67,7 @@ class Trajectory:
     output_names: list[str]
     run_time_s: float = field(default=0.0, compare=False)
     inertial: np.ndarray | None = field(default=None, compare=False)
+    engine: str = field(default="vm", compare=False)  #: what stepped it: "compiled" C or the CasADi "vm"
 
     def output(self, name: str) -> np.ndarray:
         return self.y[:, self.output_names.index(name)]
@@ -125,40 +127,22 @@ def shadowed(step: ca.Function, name: str = "slosh_rk4_shadow") -> ca.Function:
 
 
 @lru_cache(maxsize=8)
+def rk4_shadow_step(sc: Spacecraft) -> ca.Function:
+    """One RK4 step of ``sc`` followed by the MRP shadow switch (inputs :data:`STEP_INPUTS`)."""
+    return shadowed(rk4_step(sc.dynamics))
+
+
+@lru_cache(maxsize=8)
 def _propagator(sc: Spacecraft, steps: int) -> ca.Function:
-    """RK4 steps with the MRP shadow switch in between, accumulated over ``steps`` steps."""
-    return shadowed(rk4_step(sc.dynamics)).mapaccum("slosh_propagate", steps)
+    """:func:`rk4_shadow_step` accumulated over ``steps`` steps (a symbolic building block)."""
+    return rk4_shadow_step(sc).mapaccum("slosh_propagate", steps)
 
 
-#: ``advance(x0 (nx,), U0, Um, U1 (n, 6), P (n, np), DT (n,)) -> X (n, nx)``: the states after
-#: each of ``n`` RK4 steps (:func:`rk4_states`), inputs and parameters one row per step.
-Advance = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.ndarray]
-
-
-def in_place(f: ca.Function) -> Advance:
-    """The propagator ``f`` (inputs :data:`STEP_INPUTS`) as an :data:`Advance` evaluated in place
-    on numpy arrays (CasADi's ``Function.buffer``): a (rows, n) matrix in CasADi's column-major
-    order is the C-ordered (n, rows) array, so nothing is converted (a DM conversion of the
-    states costs several times the stepping of a compiled propagator)."""
-    buffer, evaluate = f.buffer()
-    lock = threading.Lock()
-
-    def advance(x0, U0, Um, U1, P, DT):
-        args = [np.ascontiguousarray(a, dtype=float) for a in (x0, U0, Um, U1, P, DT)]
-        out = np.empty((f.size2_out(0), f.size1_out(0)))
-        with lock:  # one buffer: one evaluation at a time
-            for k, a in enumerate(args):
-                buffer.set_arg(k, memoryview(a))
-            buffer.set_res(0, memoryview(out))
-            evaluate()
-        return out
-
-    return advance
-
-
-def casadi_advance(sc: Spacecraft, steps: int) -> Advance:
-    """:data:`Advance` of ``steps`` steps through the cached CasADi propagator (its virtual machine)."""
-    return in_place(_propagator(sc, steps))
+@lru_cache(maxsize=16)
+def propagator(sc: Spacecraft, engine: str) -> Repeated:
+    """The :class:`~slosh_ocp.sim.stepping.Repeated` of :func:`rk4_shadow_step`: compiled C, loaded
+    from the cache (``engine="compiled"``), or CasADi's virtual machine (``"vm"``)."""
+    return Repeated(rk4_shadow_step(sc), engine)
 
 
 def step_count(duration: float, dt: float) -> int:
@@ -257,17 +241,18 @@ def initial_state(sc: Spacecraft, values: Mapping[str, Any] | None = None,
     return x0
 
 
-def parameter_columns(p: np.ndarray, n: int) -> np.ndarray:
-    """(np, n) parameter columns: ``p`` (np,) repeated, or ``p`` (n, np) one row per sample."""
-    p = np.asarray(p, float)
-    return np.tile(p[:, None], (1, n)) if p.ndim == 1 else p.T
+@lru_cache(maxsize=16)
+def _outputs(sc: Spacecraft, engine: str) -> Repeated:
+    return Repeated(sc.outputs, engine, accumulate=False)
 
 
-def trajectory_outputs(sc: Spacecraft, t: np.ndarray, x: np.ndarray, u: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Outputs (n, ny) along a trajectory (vectorised with Function.map); ``p`` (np,) or one row per
-    sample; a non-finite output is a :class:`DivergenceError` at its first sample."""
-    out = sc.outputs.map(t.size)
-    y = np.array(out(x.T, u.T, parameter_columns(p, t.size))).T
+def trajectory_outputs(sc: Spacecraft, t: np.ndarray, x: np.ndarray, u: np.ndarray, p: np.ndarray,
+                       engine: str | None = None) -> np.ndarray:
+    """Outputs (n, ny) along a trajectory, in ``engine`` (one compiled or virtual-machine map over
+    the samples; None: the default engine); ``p`` (np,) or one row per sample; a non-finite output
+    is a :class:`DivergenceError` at its first sample."""
+    P = np.broadcast_to(np.asarray(p, float), (t.size, sc.np))
+    y = _outputs(sc, default_engine() if engine is None else check_engine(engine))(x, u, P)[0]
     hits = np.argwhere(~np.isfinite(y))
     if hits.size:
         k, j = hits[0]
@@ -284,15 +269,16 @@ def rk4_states(
     dt: float,
     x0: np.ndarray | None = None,
     p: np.ndarray | None = None,
-    propagator: Callable[[Spacecraft, int], Advance] | None = None,
+    engine: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Fixed-step RK4 states without the outputs: ``(t, x, u, seconds)``, ``x`` (n, nx), ``u``
-    (n, 6), the time-stepping wall time (s). ``propagator(sc, steps)`` gives the :data:`Advance`
-    of ``steps`` steps (None: :func:`casadi_advance`; a sweep passes a compiled one)."""
+    (n, 6), the time-stepping wall time (s), by :func:`propagator` with ``engine`` ("compiled",
+    "vm"; None: :func:`~slosh_ocp.sim.compiled.default_engine`)."""
     steps = step_count(duration, dt)
     check_samples(sc, steps + 1, "simulate", "dt", dt, "use a larger dt or a shorter duration")
     x0 = _check_state(sc, x0)
     p = sc.nominal_parameters if p is None else np.asarray(p, float)
+    advance = propagator(sc, default_engine() if engine is None else check_engine(engine))
     start = time.perf_counter()
     U0, Um, U1 = driver.rk4_samples(dt, steps)
     chunk = min(CHUNK, steps)
@@ -302,7 +288,7 @@ def rk4_states(
     while done < steps:
         n = min(CHUNK, steps - done)
         sl = slice(done, done + n)
-        X = (propagator or casadi_advance)(sc, n)(states[-1][-1], U0[sl], Um[sl], U1[sl], P[:n], DT[:n])
+        X = advance(states[-1][-1], U0[sl], Um[sl], U1[sl], P[:n], DT[:n])[0]
         bad = first_bad_sample(sc, X)
         if bad is not None:
             k, j = bad
@@ -323,13 +309,17 @@ def simulate_rk4(
     dt: float,
     x0: np.ndarray | None = None,
     p: np.ndarray | None = None,
+    engine: str | None = None,
 ) -> Trajectory:
-    """Fixed-step RK4 from ``x0`` (rest by default) over ``duration`` seconds; each chunk of
-    steps is checked, and the first non-finite or runaway state raises :class:`DivergenceError`."""
+    """Fixed-step RK4 from ``x0`` (rest by default) over ``duration`` seconds, stepped by compiled
+    C or the virtual machine (``engine``, :func:`rk4_states`); each chunk of steps is checked, and
+    the first non-finite or runaway state raises :class:`DivergenceError`."""
     p = sc.nominal_parameters if p is None else np.asarray(p, float)
-    t, x, u, run_time = rk4_states(sc, driver, duration, dt, x0, p)
-    y = trajectory_outputs(sc, t, x, u, p)
-    return Trajectory(t, x, u, y, sc.state_names, sc.output_names, run_time, inertial_translation(sc, t, x, p))
+    engine = default_engine() if engine is None else check_engine(engine)
+    t, x, u, run_time = rk4_states(sc, driver, duration, dt, x0, p, engine)
+    y = trajectory_outputs(sc, t, x, u, p, engine)
+    return Trajectory(t, x, u, y, sc.state_names, sc.output_names, run_time, inertial_translation(sc, t, x, p, engine),
+                      propagator(sc, engine).engine)
 
 
 def _rk4_stability_limit(lam: np.ndarray) -> np.ndarray:
@@ -398,16 +388,21 @@ def check_rk4_step(sc: Spacecraft, dt: float, x0: np.ndarray, u0: np.ndarray, p:
 
 
 def simulate(sc: Spacecraft, driver: Driver, duration: float, dt: float, x0: np.ndarray | None = None,
-             p: np.ndarray | None = None, integrator: str = "rk4", controller: Any = None) -> Trajectory:
+             p: np.ndarray | None = None, integrator: str = "rk4", controller: Any = None,
+             engine: str | None = None) -> Trajectory:
     """The spacecraft from ``x0`` (rest by default) under ``driver`` for ``duration`` seconds,
     sampled every ``dt`` seconds: fixed-step RK4 with that step (``integrator="rk4"``, the paper's;
     refused beyond its stability bound, :func:`check_rk4_step`) or CVODES at tolerance 1e-12
     (``"cvodes"``, the accuracy reference). ``controller``: a
     :class:`~slosh_ocp.sim.control.Controller`, a CasADi Function or a Python callable
     ``u = k(t, y)`` in the loop (:mod:`slosh_ocp.sim.closed_loop`; the RK4 bound is the open
-    loop's, a diverging loop stops at its first non-finite output)."""
+    loop's, a diverging loop stops at its first non-finite output). ``engine``: RK4 steps in
+    compiled C (``"compiled"``, the default: built once per model and cached on disk,
+    :mod:`slosh_ocp.sim.compiled`) or in CasADi's virtual machine (``"vm"``); both give the same
+    numbers. None: ``$SLOSH_OCP_ENGINE``, else compiled."""
     if integrator not in INTEGRATORS:
         raise SimulationError("simulate", "integrator", integrator, f"must be one of {', '.join(INTEGRATORS)}")
+    engine = default_engine() if engine is None else check_engine(engine)
     steps = step_count(duration, dt)
     check_samples(sc, steps + 1, "simulate", "dt", dt, "use a larger dt or a shorter duration")
     x0 = _check_state(sc, x0)
@@ -418,10 +413,11 @@ def simulate(sc: Spacecraft, driver: Driver, duration: float, dt: float, x0: np.
         from .closed_loop import simulate_closed_loop
         from .control import as_controller
 
-        return simulate_closed_loop(sc, driver, as_controller(controller, sc.nx), duration, dt, x0, p, integrator)
+        return simulate_closed_loop(sc, driver, as_controller(controller, sc.nx), duration, dt, x0, p, integrator,
+                                    engine=engine)
     if integrator == "rk4":
-        return simulate_rk4(sc, driver, duration, dt, x0, p)
-    return simulate_cvodes(sc, driver, dt * np.arange(steps + 1), x0, p)
+        return simulate_rk4(sc, driver, duration, dt, x0, p, engine)
+    return simulate_cvodes(sc, driver, dt * np.arange(steps + 1), x0, p, engine=engine)
 
 
 #: A driver piece with more output times than this gets its own CVODES grid (no restarts inside).
@@ -482,12 +478,14 @@ def simulate_cvodes(
     x0: np.ndarray | None = None,
     p: np.ndarray | None = None,
     tol: float = 1e-12,
+    engine: str | None = None,
 ) -> Trajectory:
     """Accuracy reference: CVODES (Adams, tolerance ``tol``), restarted at every driver knot, so
     each piece sees a smooth (linear) input. A piece holding many output times is integrated in
     one call on its own output grid; short pieces reuse one integrator. The states are checked
     after each piece: the first non-finite or runaway one raises :class:`DivergenceError`, a CVODES
-    failure status a :class:`SolverError`."""
+    failure status a :class:`SolverError`. The outputs are evaluated in ``engine`` (compiled C or
+    the virtual machine, :func:`trajectory_outputs`)."""
     times = np.asarray(times, float)
     if times.ndim != 1 or times.size < 2 or not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
         raise SimulationError("simulate_cvodes", "times", f"{times.size} values",
@@ -530,6 +528,6 @@ def simulate_cvodes(
         state = sol[-1]
     run_time = time.perf_counter() - start
     u = driver.at(times, "right")
-    y = trajectory_outputs(sc, times, out, u, p)
+    y = trajectory_outputs(sc, times, out, u, p, engine)
     return Trajectory(times, out, u, y, sc.state_names, sc.output_names, run_time,
-                      inertial_translation(sc, times, out, p))
+                      inertial_translation(sc, times, out, p, engine))

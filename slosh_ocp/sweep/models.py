@@ -1,42 +1,34 @@
 """Models a sweep worker keeps between cases: built once per structure, compiled when it pays.
 
 A case's config splits into a *structure* (everything baked into the CasADi model: tanks, fills,
-liquids, g, modes) and *runtime parameters* (what the model takes as ``p`` today: the main body's
-mass and inertia, :func:`runtime_split`). Cases of one structure share one :class:`Spacecraft`
-and, when many of them come, one RK4 propagator compiled to C by CasADi's JIT (the system C
-compiler, ``-O1``). When fills and thrust become runtime parameters of one model (the
-parametric-model issue), :func:`runtime_split` is the one place to change: those fields move from
-the structure key into ``p``, and a Monte-Carlo over them builds and compiles one model.
+liquids, g, modes) and *runtime parameters* (what the model takes as ``p``: the main body's mass
+and inertia, and the fills of tanks with a ``fill_range``, :func:`runtime_split`). Cases of one
+structure share one :class:`Spacecraft` and, when many of them come, its RK4 propagator compiled
+to C (:mod:`slosh_ocp.sim.compiled`: once, cached on disk, so later sweeps and ``simulate`` runs
+of the structure load it). :func:`runtime_split` is the one place that decides what is runtime:
+a field moved from the structure key into ``p`` makes a Monte-Carlo over it build and compile
+one model.
 
 The cache lives in the worker process (a Dask worker, or the process that runs a case directly):
 a few structures, least recently used dropped first.
 """
 from __future__ import annotations
 
-import atexit
 import dataclasses
 import gc
 import math
-import os
-import shutil
-import tempfile
 import threading
 from collections import OrderedDict
-from typing import Any, Callable
+from typing import Callable
 
 import casadi as ca
 import numpy as np
 
-from ..codegen.generate import compiler
 from ..model.config import SpacecraftConfig, TankConfig
 from ..model.spacecraft import Spacecraft, body_parameters
-from ..sim.simulate import STEP_INPUTS, Advance, in_place, rk4_step, shadowed
 
 #: Structures each worker keeps built (each holds its CasADi Functions).
 CACHED = 4
-#: Optimisation of the compiled propagator: -O1 compiles the two-tank model in about half the
-#: time of -O2 and runs as fast (benchmarks/sweep.py).
-JIT_FLAGS = ["-O1"]
 _ZERO_INERTIA = ((0.0, 0.0, 0.0),) * 3
 
 
@@ -73,19 +65,7 @@ def model_key(cfg: SpacecraftConfig, kind: str) -> str:
 @dataclasses.dataclass
 class _Entry:
     spacecraft: Spacecraft
-    compiled: dict[int, Advance] = dataclasses.field(default_factory=dict)
     waves: Callable[[np.ndarray], np.ndarray] | None = None
-
-
-def compiled_propagator(sc: Spacecraft, steps: int, directory: str) -> ca.Function:
-    """``steps`` RK4 steps with the MRP shadow switch (as :func:`slosh_ocp.sim.simulate.rk4_states`
-    calls them), compiled to C by CasADi's JIT in ``directory``."""
-    acc = shadowed(rk4_step(sc.dynamics, "sweep_rk4", ca.MX)).mapaccum("sweep_propagate", steps)
-    args = [ca.MX.sym(name, acc.size1_in(k), acc.size2_in(k)) for k, name in enumerate(STEP_INPUTS)]
-    options = {"jit": True, "compiler": "shell", "jit_name": "sweep_propagate",
-               "jit_options": {"flags": JIT_FLAGS, "directory": directory + os.sep, "verbose": False,
-                               "compiler": compiler()}}
-    return ca.Function("sweep_propagate_c", args, acc.call(args), list(STEP_INPUTS), ["x_next"], options)
 
 
 def wave_function(sc: Spacecraft) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
@@ -115,7 +95,6 @@ class Models:
         self._entries: OrderedDict[str, _Entry] = OrderedDict()
         self._size = size
         self._lock = threading.RLock()
-        self._jit_dir: str | None = None
 
     def _entry(self, key: str, cfg: SpacecraftConfig) -> _Entry:
         with self._lock:
@@ -149,38 +128,11 @@ class Models:
                 entry.waves = wave_function(entry.spacecraft)
             return entry.waves
 
-    def propagator(self, cfg: SpacecraftConfig, compile: bool) -> tuple[Any, str]:
-        """``(propagator(sc, steps), engine)`` for :func:`rk4_states`: compiled C evaluated in
-        place (``"jit"``) when ``compile`` and a C compiler is at hand, else None, the CasADi
-        virtual machine (``"vm"``)."""
-        if not compile or compiler() is None:
-            return None, "vm"
-        key, _ = runtime_split(cfg)
-        entry = self._entry(key, cfg)
-
-        def compiled(sc: Spacecraft, steps: int) -> Advance:
-            with self._lock:
-                if steps not in entry.compiled:
-                    entry.compiled[steps] = in_place(compiled_propagator(sc, steps, self._directory()))
-                return entry.compiled[steps]
-
-        return compiled, "jit"
-
-    def _directory(self) -> str:
-        if self._jit_dir is None:
-            self._jit_dir = tempfile.mkdtemp(prefix="slosh-sweep-jit-")
-            atexit.register(self.close)
-        return self._jit_dir
-
     def close(self) -> None:
-        """Drop every model (CasADi removes its compiled files as their Functions go), then the
-        folder of the compiled code."""
+        """Drop every model."""
         with self._lock:
             self._entries.clear()
             gc.collect()
-            if self._jit_dir is not None:
-                shutil.rmtree(self._jit_dir, ignore_errors=True)
-                self._jit_dir = None
 
 
 #: This process's models (one per Dask worker process).

@@ -25,7 +25,7 @@ from ..checks import is_finite_number
 from ..errors import ShaperError, SweepError
 from ..model.config import SpacecraftConfig
 from ..sim.drivers import Driver, build_driver
-from ..sim.simulate import INTEGRATORS, rk4_states, simulate_cvodes, step_count
+from ..sim.simulate import INTEGRATORS, propagator, rk4_states, simulate_cvodes, step_count
 from .models import Models
 from .options import OPTIONS, Option
 
@@ -33,7 +33,7 @@ from .options import OPTIONS, Option
 @dataclass(frozen=True)
 class Outcome:
     """What one case gives: its metrics, optional time series ({name: values}, ``t_s`` first) and
-    the engine that ran it (``vm``, the CasADi virtual machine, or ``jit``, compiled C)."""
+    the engine that ran it (``vm``, the CasADi virtual machine, or ``compiled``, compiled C)."""
 
     metrics: dict[str, Any]
     series: dict[str, list[float]] | None = None
@@ -144,8 +144,8 @@ def _run_simulate(case: Case) -> Outcome:
     duration, dt = options["duration"], options["dt"]
     engine = "vm"
     if options["integrator"] == "rk4":
-        propagator, engine = case.models.propagator(case.config, case.compile)
-        t, x, _, _ = rk4_states(sc, driver, duration, dt, None, p, propagator)
+        engine = propagator(sc, "compiled" if case.compile else "vm").engine
+        t, x, _, _ = rk4_states(sc, driver, duration, dt, None, p, engine)
     else:
         traj = simulate_cvodes(sc, driver, dt * np.arange(step_count(duration, dt) + 1), None, p)
         t, x = traj.t, traj.x

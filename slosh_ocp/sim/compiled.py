@@ -1,0 +1,145 @@
+"""CasADi Functions compiled once to C by the system compiler, cached on disk.
+
+:func:`compiled` turns a Function into a shared library: CasADi generates its C code, the system
+compiler (``$CC`` or ``cc``, :data:`FLAGS`) builds it, and ``casadi.external`` loads it back. The
+library is cached in :func:`cache_dir` (``$SLOSH_OCP_CACHE``, else ``~/.cache/slosh_ocp``) under a
+key hashed from the Function's serialized expressions, the CasADi version, the compiler and its
+flags, so a second run of the same model loads it without compiling. A library is written whole
+or not at all (compiled in a private folder, then renamed into place), so processes sharing the
+cache never see half a file.
+
+The compiled code is the Function's own algorithm in C: the same operations in the same order as
+CasADi's virtual machine, so results agree to round-off (bit for bit in our tests; the flags
+allow no reassociation or fused multiply-add). When there is no compiler, or generating,
+compiling or loading fails, the virtual machine runs the Function instead, after a one-line
+notice on standard error.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+
+import casadi as ca
+
+from ..errors import SimulationError
+
+#: How a Function is evaluated: compiled C (default) or CasADi's virtual machine.
+ENGINES = ("compiled", "vm")
+#: Environment variables: the cache folder, and the default engine (``compiled`` or ``vm``).
+CACHE_ENV, ENGINE_ENV = "SLOSH_OCP_CACHE", "SLOSH_OCP_ENGINE"
+#: Compiler flags. -O1 compiles the four-tank RK4 step in about a third of the time of -O3 and
+#: runs about as fast (benchmarks/speed_simulate.py); -ffp-contract=off keeps the virtual
+#: machine's rounding (no fused multiply-add).
+FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
+#: Libraries compiled by this process (a test reads it to see that a cached run compiled nothing).
+COMPILES = 0
+
+_loaded: dict[str, ca.Function] = {}
+_noticed: set[str] = set()
+_lock = threading.RLock()
+
+
+def compiler() -> str | None:
+    """The system C compiler (``$CC`` or ``cc``) as an absolute path, or None."""
+    return shutil.which(os.environ.get("CC", "cc"))
+
+
+def cache_dir() -> pathlib.Path:
+    """The folder of compiled libraries: ``$SLOSH_OCP_CACHE``, else ``~/.cache/slosh_ocp``."""
+    given = os.environ.get(CACHE_ENV)
+    return pathlib.Path(given).expanduser() if given else pathlib.Path.home() / ".cache" / "slosh_ocp"
+
+
+def default_engine() -> str:
+    """``$SLOSH_OCP_ENGINE`` when set (checked), else ``compiled``."""
+    return check_engine(os.environ.get(ENGINE_ENV, "compiled"), ENGINE_ENV)
+
+
+def check_engine(engine: str, field: str = "engine") -> str:
+    """``engine`` if it is one of :data:`ENGINES`; else a :class:`SimulationError` naming ``field``."""
+    if engine not in ENGINES:
+        raise SimulationError("simulate", field, engine, f"must be one of {', '.join(ENGINES)}")
+    return engine
+
+
+def notice(text: str) -> None:
+    """One line on standard error, once per process for the same text."""
+    with _lock:
+        if text in _noticed:
+            return
+        _noticed.add(text)
+    print(f"slosh-ocp: notice: {text}", file=sys.stderr, flush=True)
+
+
+def cache_key(f: ca.Function, cc: str) -> str:
+    """Hex digest naming ``f``'s library: its serialized expressions, the CasADi version, the
+    compiler ``cc`` and :data:`FLAGS`."""
+    digest = hashlib.sha256()
+    for part in (ca.__version__, cc, " ".join(FLAGS), f.serialize()):
+        digest.update(part.encode())
+        digest.update(b"\0")
+    return digest.hexdigest()[:32]
+
+
+def _build(f: ca.Function, cc: str, library: pathlib.Path) -> None:
+    """Generate ``f``'s C in a private folder beside ``library``, compile it and rename the result
+    into place (whole or not at all)."""
+    global COMPILES
+    library.parent.mkdir(parents=True, exist_ok=True)
+    work = pathlib.Path(tempfile.mkdtemp(prefix=f".{library.stem}.", dir=library.parent))
+    try:
+        source = work / f"{f.name()}.c"
+        generator = ca.CodeGenerator(source.name, {"with_header": False})
+        generator.add(f)
+        generator.generate(str(work) + os.sep)
+        staged = work / library.name
+        cmd = [cc, *FLAGS, "-o", str(staged), str(source), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            last = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
+            raise RuntimeError(f"{os.path.basename(cc)} failed: {last}")
+        os.replace(staged, library)
+        COMPILES += 1
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def compiled(f: ca.Function, engine: str = "compiled") -> tuple[ca.Function, str]:
+    """``(function, engine used)``: ``f`` compiled to C and loaded from the cache (``"compiled"``),
+    or ``f`` itself in CasADi's virtual machine (``"vm"``: asked for, or after a one-line notice
+    when no compiler exists or generating, compiling or loading fails)."""
+    if check_engine(engine) == "vm":
+        return f, "vm"
+    cc = compiler()
+    if cc is None:
+        notice(f"no C compiler found (CC = {os.environ.get('CC', 'cc')!r}): {f.name()} runs in the CasADi virtual "
+               "machine (slower; results are the same)")
+        return f, "vm"
+    try:
+        key = cache_key(f, cc)
+    except RuntimeError:  # a Python callback inside cannot be serialized or generated
+        notice(f"{f.name()} calls Python code and cannot be compiled: it runs in the CasADi virtual machine")
+        return f, "vm"
+    with _lock:
+        if key in _loaded:
+            return _loaded[key], "compiled"
+        library = cache_dir() / f"{f.name()}-{key}.so"
+        loaded, reason = None, ""
+        try:
+            if not library.is_file():
+                _build(f, cc, library)
+            loaded = ca.external(f.name(), str(library))
+        except (OSError, RuntimeError) as exc:
+            reason = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+        if loaded is None:
+            notice(f"compiling {f.name()} failed ({reason}): it runs in the CasADi virtual machine (slower; results "
+                   "are the same)")
+            return f, "vm"
+        _loaded[key] = loaded
+        return loaded, "compiled"
