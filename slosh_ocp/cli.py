@@ -43,7 +43,8 @@ FLAGS: dict[Any, str] = {
     ("initial state", "state"): "--state",
     ("initial state", "disturbance"): "--disturb",
     "fmax": "--fmax", "pulse": "--pulse", "ramp": "--ramp", "axis": "--axis", "duration": "--duration",
-    "dt": "--dt", "integrator": "--integrator", "amount": "--amount", "tf": "--tf", "rate_max": "--rate-max",
+    "dt": "--dt", "integrator": "--integrator", "engine": "--engine", "amount": "--amount", "tf": "--tf",
+    "rate_max": "--rate-max",
     "end": "--end", "objective.time": "--time-weight", "objective.effort": "--effort-weight",
     "objective.energy": "--energy-weight", "intervals": "--intervals", "out": "--out",
     "solver_options": "--solver-option", "hold_attitude": "--hold-attitude",
@@ -96,7 +97,9 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(message)
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser(verb: str | None = None) -> argparse.ArgumentParser:
+    """The command line's parser; the sweep command's flags (built from every task's options,
+    which imports the sweep package) only when ``verb`` is ``sweep`` or not known."""
     parser = _Parser(
         prog="slosh-ocp",
         description="Low-gravity multi-tank propellant slosh coupled to spacecraft dynamics.",
@@ -119,6 +122,10 @@ def _parser() -> argparse.ArgumentParser:
     point.add_argument("--thrust", type=float,
                        help="thrust magnitude within thrust.range, in the file's unit (N, or m/s^2 for g)")
 
+    drawing = argparse.ArgumentParser(add_help=False)
+    drawing.add_argument("--no-plots", action="store_true",
+                         help="write no figures (batch use: the data files and summary only)")
+
     def command(name: str, help: str, *parents: argparse.ArgumentParser) -> argparse.ArgumentParser:
         return sub.add_parser(name, help=help, parents=[common, *parents])
 
@@ -127,7 +134,7 @@ def _parser() -> argparse.ArgumentParser:
     modes = command("modes", "tank-fixed natural frequencies and slosh masses", point)
     modes.add_argument("config", help="spacecraft TOML file")
     modes.add_argument("--json", action="store_true", help="print a JSON document instead of a table")
-    lin = command("linearize", "exact linear model (A, B, C, D) and the coupled modal table", point)
+    lin = command("linearize", "exact linear model (A, B, C, D) and the coupled modal table", point, drawing)
     lin.add_argument("config", help="spacecraft TOML file")
     lin.add_argument("--json", action="store_true", help="print the JSON document (names, A, B, C, D, modes)")
     lin.add_argument("--out", help="also write linear.json, modes.csv and eigenvalues.png into this folder")
@@ -137,7 +144,7 @@ def _parser() -> argparse.ArgumentParser:
     lin.add_argument("--sweep", metavar="TANK=MIN:MAX:COUNT",
                      help="linearise at COUNT fill depths of TANK from MIN to MAX (m); with --out writes sweep.csv, "
                           "sweep.json and sweep.png (frequencies and slosh masses against fill)")
-    bode = command("bode", "frequency response from one input to one output, slosh modes marked", point)
+    bode = command("bode", "frequency response from one input to one output, slosh modes marked", point, drawing)
     bode.add_argument("config", help="spacecraft TOML file")
     bode.add_argument("--input", default="Fx", help="Fx, Fy, Fz, Mx, My or Mz (default Fx)")
     bode.add_argument("--output", required=True, help="an output name, e.g. wave_<tank>_x, Fx_<tank>, pitch, wy")
@@ -159,7 +166,7 @@ def _parser() -> argparse.ArgumentParser:
     cg.add_argument("--build", action="store_true", help="compile with cc into a shared library and load it back")
     cg.add_argument("--json", action="store_true", help="print what was generated (and built) as JSON")
     shp = command("shape", "input-shaped step or linear-step from the modal table, re-simulated", point,
-                  verify_point)
+                  verify_point, drawing)
     shp.add_argument("config", help="spacecraft TOML file")
     shp.add_argument("--shaper", required=True, help="zv, zvd, zvdd, ei or ei2")
     shp.add_argument("--driver", default="step", help="step or linear-step (the command being shaped)")
@@ -173,7 +180,7 @@ def _parser() -> argparse.ArgumentParser:
     shp.add_argument("--max-freq", type=float, help="shape for no mode above this frequency (Hz)")
     shp.add_argument("--out", required=True, help="output folder (driver.csv, timeseries.csv, summary.json, plots)")
     shp.add_argument("--json", action="store_true", help="print summary.json")
-    ocp = command("ocp", "optimal maneuver by direct collocation (IPOPT), re-simulated", point, verify_point)
+    ocp = command("ocp", "optimal maneuver by direct collocation (IPOPT), re-simulated", point, verify_point, drawing)
     ocp.add_argument("config", help="spacecraft TOML file")
     ocp.add_argument("--maneuver", required=True, help="dv (velocity change) or slew (rest-to-rest rotation)")
     ocp.add_argument("--amount", type=float, required=True, help="dv in m/s or slew angle in rad")
@@ -208,7 +215,7 @@ def _parser() -> argparse.ArgumentParser:
                           "left at any of them, the impulse of the design point; each point is re-simulated")
     ocp.add_argument("--out", required=True, help="output folder (driver.csv, timeseries.csv, summary.json, plots)")
     ocp.add_argument("--json", action="store_true", help="print summary.json")
-    sim = command("simulate", "simulate the coupled spacecraft under a force/torque driver", point)
+    sim = command("simulate", "simulate the coupled spacecraft under a force/torque driver", point, drawing)
     sim.add_argument("config", help="spacecraft TOML file")
     sim.add_argument("--driver", default="step", help='"step", "linear-step" or a CSV file (t, Fx, Fy, Fz, Mx, My, Mz)')
     sim.add_argument("--fmax", type=float, default=10.0, help="peak force (N) or torque (N m), default 10")
@@ -219,6 +226,9 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--dt", type=float, default=0.01, help="RK4 step and output interval (s), default 0.01")
     sim.add_argument("--integrator", default="rk4", choices=("rk4", "cvodes"),
                      help="rk4 (default) or cvodes (reference)")
+    sim.add_argument("--engine", help="compiled (default; $SLOSH_OCP_ENGINE sets another): RK4 and the outputs in C, "
+                                      "compiled once per model with cc and cached in $SLOSH_OCP_CACHE or "
+                                      "~/.cache/slosh_ocp; or vm: CasADi's virtual machine. Same results")
     sim.add_argument("--disturb", action="append", default=[], metavar="TANK:HEIGHT[:x|y]",
                      help="start with TANK's first lateral mode at this wall wave height (m); repeatable")
     sim.add_argument("--state", metavar="FILE.json", help='initial state as a JSON object {"state name": value}')
@@ -234,7 +244,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="time series as timeseries.csv (default) or timeseries.parquet (needs pyarrow)")
     sim.add_argument("--json", action="store_true", help="print summary.json to standard output")
     mar = command("margins", "loop margins and closed-loop slosh modes of a controller, with the liquid moving "
-                             "and frozen")
+                             "and frozen", drawing)
     mar.add_argument("config", help="spacecraft TOML file")
     mar.add_argument("--controller", default=CONFIG_CONTROLLER, metavar="FILE.toml|TABLE",
                      help="the controller: the config's [controller] table (default), a TOML file with one, or an "
@@ -243,12 +253,16 @@ def _parser() -> argparse.ArgumentParser:
                      help="fill TANK (or all) to DEPTH (m, surface centre to bottom; the bottom stays); repeatable")
     mar.add_argument("--out", help="also write margins.json, loop_bode.png and nichols.png into this folder")
     mar.add_argument("--json", action="store_true", help="print the JSON document")
-    _sweep_parser(sub, common)
+    if verb in (None, "sweep"):
+        _sweep_parser(sub, common)
+    else:
+        sub.add_parser("sweep", parents=[common], help=SWEEP_HELP)
     return parser
 
 
 #: ``--controller`` without a value: the config's own ``[controller]`` table.
 CONFIG_CONTROLLER = "config"
+SWEEP_HELP = "a grid or Monte-Carlo sweep of any command's task, as Dask tasks"
 
 
 def _sweep_parser(sub, common: argparse.ArgumentParser) -> None:
@@ -256,7 +270,7 @@ def _sweep_parser(sub, common: argparse.ArgumentParser) -> None:
     from .sweep.options import OPTIONS
 
     sw = sub.add_parser(
-        "sweep", parents=[common], help="a grid or Monte-Carlo sweep of any command's task, as Dask tasks",
+        "sweep", parents=[common], help=SWEEP_HELP,
         description="Run a task once per case of a grid or Monte-Carlo over config fields and task options, on a "
                     "local Dask cluster (one worker per core) or an existing one (--scheduler). Writes DIR/sweep.json, "
                     "one DIR/cases/*.json per finished case and DIR/report/ (table.parquet, table.csv, summary.json, "
@@ -331,11 +345,11 @@ def _spacecraft(path: str, fills: list[str] | None = None):
 
 def _controller(sc, spec: str | None, lin=None):
     """The controller of ``--controller``: the config's table, a file or an inline table; None without."""
+    if spec is None:
+        return None
     from .analysis.configured import build_controller
     from .model.config import load_controller
 
-    if spec is None:
-        return None
     if spec == CONFIG_CONTROLLER:
         if sc.config.controller is None:
             raise OptionError("--controller", spec, f"{sc.config.source} has no [controller] table; give a file or "
@@ -469,7 +483,7 @@ def _warn(warnings: list[str]) -> None:
 SETTING_KEYS = {"duration": "duration_s", "dt": "dt_s", "pulse": "pulse_s", "ramp": "ramp_s", "tf": "tf_s",
                 "wmin": "wmin_rad_s", "wmax": "wmax_rad_s"}
 #: Options that are not settings of the computation (where the results go, how they are shown).
-NOT_SETTINGS = ("command", "config", "json", "out", "debug", "quiet")
+NOT_SETTINGS = ("command", "config", "json", "out", "debug", "quiet", "no_plots", "engine")
 
 
 def _settings(args: argparse.Namespace) -> dict[str, Any]:
@@ -515,7 +529,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
         return _run_burn(args, sc, driver, p)
     controller = _controller(sc, args.controller)
     traj = simulate(sc, driver, args.duration, args.dt, _initial_state(sc, args, p), integrator=args.integrator, p=p,
-                    controller=controller)
+                    controller=controller, engine=args.engine)
     results = dict(summary(traj, sc, driver),
                    parameters=dict(zip(sc.parameter_names, (sc.nominal_parameters if p is None else p).tolist())))
     if controller is not None:
@@ -523,9 +537,10 @@ def _run_simulate(args: argparse.Namespace) -> int:
 
         results["controller"] = controller_document(controller)
     doc = write_simulation(args.out, traj, _document(args, sc, results), f"{sc.config.name}: {driver.name}",
-                           validity_warnings(sc, traj), _inputs(args), args.format)
-    return _report(args, doc, f"wrote {args.out}: timeseries.{args.format} ({traj.t.size} rows), summary.json, figures "
-                              f"({traj.run_time_s:.2f} s integration)" + _static_load_note(sc))
+                           validity_warnings(sc, traj), _inputs(args), args.format, not args.no_plots)
+    figures = "" if args.no_plots else ", figures"
+    return _report(args, doc, f"wrote {args.out}: timeseries.{args.format} ({traj.t.size} rows), summary.json{figures} "
+                              f"({traj.run_time_s:.2f} s integration, {traj.engine})" + _static_load_note(sc))
 
 
 def _burn(text: str, sc):
@@ -572,14 +587,16 @@ def _run_burn(args: argparse.Namespace, sc, driver, p) -> int:
 
     if args.integrator != "rk4":
         raise OptionError("--integrator", args.integrator, "a --burn run integrates with rk4")
-    run = simulate_burn(sc, driver, args.duration, args.dt, _burn(args.burn, sc), _initial_state(sc, args, p), p)
+    run = simulate_burn(sc, driver, args.duration, args.dt, _burn(args.burn, sc), _initial_state(sc, args, p), p,
+                        args.engine)
     traj = run.trajectory
     doc = _document(args, sc, dict(summary(traj, sc, driver), burn=run.as_dict()))
     doc = write_burn(args.out, run, doc, f"{sc.config.name}: {driver.name}, burn {args.burn}",
-                     validity_warnings(sc, traj), _inputs(args))
+                     validity_warnings(sc, traj), _inputs(args), not args.no_plots)
     b = doc["burn"]
-    return _report(args, doc, f"wrote {args.out}: timeseries.csv ({traj.t.size} rows), burn.csv, summary.json, "
-                              f"figures; vehicle mass {b['total_mass_kg'][0]:.3f} -> {b['total_mass_kg'][1]:.3f} kg, "
+    figures = "" if args.no_plots else ", figures"
+    return _report(args, doc, f"wrote {args.out}: timeseries.csv ({traj.t.size} rows), burn.csv, summary.json"
+                              f"{figures}; vehicle mass {b['total_mass_kg'][0]:.3f} -> {b['total_mass_kg'][1]:.3f} kg, "
                               f"g {b['g_m_s2'][0]:.6g} -> {b['g_m_s2'][1]:.6g} m/s^2, thrust Delta-v "
                               f"{b['thrust_delta_v_m_s']:.6g} m/s")
 
@@ -640,7 +657,7 @@ def _run_linearize(args: argparse.Namespace) -> int:
     lin = linearize(sc, _initial_state(sc, args, p) if args.state else None, p=p)
     doc = _document(args, sc, linear_document(sc, lin))
     if args.out is not None:
-        write_linear(args.out, lin, doc, sc.config.name, _inputs(args), args.format)
+        write_linear(args.out, lin, doc, sc.config.name, _inputs(args), args.format, not args.no_plots)
     head = (f"{sc.config.name}: {len(doc['states'])} states, {len(doc['inputs'])} inputs, "
             f"{len(doc['outputs'])} outputs; rigid-body zero eigenvalues: {lin.rigid['eigenvalues']} "
             f"({lin.rigid['translation']} translation, {lin.rigid['rotation']} rotation), "
@@ -675,7 +692,8 @@ def _run_fill_sweep(args: argparse.Namespace, sc, p) -> int:
     tank, depths = _sweep_points(args.sweep, sc.tank_names)
     doc = _document(args, sc, fill_sweep(sc, tank, depths, p), "linearize-sweep")
     if args.out:
-        write_sweep(args.out, doc, f"{sc.config.name}: coupled modes against the fill of {tank}", _inputs(args))
+        write_sweep(args.out, doc, f"{sc.config.name}: coupled modes against the fill of {tank}", _inputs(args),
+                    not args.no_plots)
     return _report(args, doc, format_sweep_table(doc))
 
 
@@ -694,7 +712,7 @@ def _run_bode(args: argparse.Namespace) -> int:
     sc = _spacecraft(args.config)
     omega = np.logspace(np.log10(args.wmin), np.log10(args.wmax), args.points)
     doc = _document(args, sc, bode_document(linearize(sc, p=_parameters(sc, args)), args.input, args.output, omega))
-    write_bode(args.out, doc, f"{sc.config.name}: {args.input} -> {args.output}", _inputs(args))
+    write_bode(args.out, doc, f"{sc.config.name}: {args.input} -> {args.output}", _inputs(args), not args.no_plots)
     return _report(args, doc, f"wrote {args.out}: bode.csv, bode.json, bode.png; peak {doc['peak']['magnitude']:.4g} "
                               f"at {doc['peak']['freq_hz']:.5f} Hz")
 
@@ -733,7 +751,7 @@ def _finish_maneuver(args: argparse.Namespace, sc, driver, doc: dict, title: str
                    verify_parameters=dict(zip(sc.parameter_names, p.tolist())))
     v = verify(sc, driver, p=p)
     doc = write_maneuver(args.out, args.command, v, driver, doc, title, validity_warnings(sc, v.trajectory),
-                         _inputs(args))
+                         _inputs(args), not args.no_plots)
     return _report(args, doc, f"wrote {args.out}: maneuver {doc['maneuver_time_s']:.3f} s, residual wall wave "
                               f"{doc['residual_wave_max_m']:.3e} m, residual slosh energy "
                               f"{doc['residual_slosh_energy_J']:.3e} J, peak force {doc['peak_force_N']:.3g} N "
@@ -876,7 +894,7 @@ def _run_margins(args: argparse.Namespace) -> int:
     report = loop_margins(sc, controller, lin)
     doc = _document(args, sc, margins_document(sc, controller, report))
     if args.out:
-        write_margins(args.out, report, doc, sc.config.name, _inputs(args))
+        write_margins(args.out, report, doc, sc.config.name, _inputs(args), not args.no_plots)
     text = format_margins(doc) + (f"wrote {args.out}: margins.json, loop_bode.png, nichols.png\n" if args.out else "")
     return _report(args, doc, text)
 
@@ -943,7 +961,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = next((a for a in argv if a in COMMANDS), None)
     try:
-        args = _parser().parse_args(argv)
+        args = _parser(command).parse_args(argv)
     except _UsageError as exc:
         return _fail(argv, command, str(exc), 2)
     os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files, never windows

@@ -13,23 +13,24 @@ import dataclasses
 import math
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..analysis.emm import tank_emm
-from ..analysis.linear import LinearModel, frequency_response
-from ..analysis.margins import MarginReport
-from ..design.ocp.problem import Maneuver
-from ..design.ocp.solve import OCPSolution
-from ..design.shaped import ShapedCommand
 from ..errors import AnalysisError
-from ..model.config import SpacecraftConfig
 from ..model.names import ratio_unit
-from ..model.spacecraft import Spacecraft
-from ..sim.control import Controller
-from ..sim.drivers import Driver
 from ..version import __version__
+
+if TYPE_CHECKING:  # annotations only: each document imports the layer it reports on when it is built
+    from ..analysis.linear import LinearModel
+    from ..analysis.margins import MarginReport
+    from ..design.ocp.problem import Maneuver
+    from ..design.ocp.solve import OCPSolution
+    from ..design.shaped import ShapedCommand
+    from ..model.config import SpacecraftConfig
+    from ..model.spacecraft import Spacecraft
+    from ..sim.control import Controller
+    from ..sim.drivers import Driver
 
 #: Version of the document shapes; raised when a key changes meaning or disappears.
 SCHEMA_VERSION = 1
@@ -132,6 +133,8 @@ def linear_document(sc: Spacecraft, lin: LinearModel) -> dict[str, Any]:
 
 def bode_document(lin: LinearModel, input_name: str, output_name: str, omega: np.ndarray) -> dict[str, Any]:
     """Frequency response samples and the slosh modes to mark."""
+    from ..analysis.linear import frequency_response
+
     mag, phase = frequency_response(lin, input_name, output_name, omega)
     if not np.all(mag > 0):
         where = f"at {omega[np.argmin(mag)]:.6g} rad/s exactly, where the magnitude in dB is not finite: move the grid"
@@ -179,6 +182,8 @@ def bode_csv(doc: dict[str, Any]) -> str:
 
 def emm_document(sc: Spacecraft) -> dict[str, Any]:
     """``slosh-ocp emm --json``: the spring–mass model of every tank, positions in body axes."""
+    from ..analysis.emm import tank_emm
+
     return {"modes": sc.modes, "tanks": [tank_emm(b).as_dict() for b in sc.tanks]}
 
 

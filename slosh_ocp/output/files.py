@@ -82,9 +82,17 @@ def write_json(path: str | os.PathLike, data: Any) -> pathlib.Path:
     return write_text(path, json_text(data, pathlib.Path(path).name))
 
 
+#: Margin (inches) around the tight bounding box of a saved figure (matplotlib's default).
+FIGURE_PAD_IN = 0.1
+
+
 def save_figure(path: str | os.PathLike, fig) -> pathlib.Path:
-    """Save a matplotlib figure as PNG atomically."""
-    return _atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=130, bbox_inches="tight"))
+    """Save a matplotlib figure as PNG atomically, cropped to its tight bounding box (every label
+    and legend kept). The box is measured with the canvas's renderer, so the figure is rendered
+    and encoded once (``bbox_inches="tight"`` renders and encodes it twice)."""
+    renderer = getattr(fig.canvas, "get_renderer", None)
+    box = fig.get_tightbbox(renderer()).padded(FIGURE_PAD_IN) if renderer else "tight"
+    return _atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=130, bbox_inches=box))
 
 
 # --- result folders ------------------------------------------------------------------------------

@@ -24,6 +24,29 @@ DEG = 180.0 / np.pi  #: rad -> deg
 TIME_LABEL = "time t (s)"
 #: Curves whose peak is below this fraction of the largest peak in the same figure are left out as zero.
 NEGLIGIBLE = 1e-9
+#: A time series longer than four times this is drawn through its extremes in this many equal
+#: buckets (about one per pixel column of a figure): the picture is the same, the drawing cheaper.
+BUCKETS = 1000
+
+
+def thinned(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Samples of ``(t, y)`` to draw: all of a short series; of a long one the first and last
+    sample and each of :data:`BUCKETS` equal runs' smallest and largest, in time order (real
+    samples, so peaks and jumps are drawn where they are)."""
+    n = t.size
+    if n <= 4 * BUCKETS:
+        return t, y
+    size = -(-n // BUCKETS)
+    runs = np.pad(y, (0, size * BUCKETS - n), mode="edge").reshape(BUCKETS, size)
+    starts = size * np.arange(BUCKETS)
+    keep = np.concatenate([[0, n - 1], starts + runs.argmin(axis=1), starts + runs.argmax(axis=1)])
+    keep = np.unique(np.minimum(keep, n - 1))
+    return t[keep], y[keep]
+
+
+def line(ax, t: np.ndarray, y: np.ndarray, *style, **kwargs):
+    """``ax.plot`` of a time series, :func:`thinned`."""
+    return ax.plot(*thinned(np.asarray(t), np.asarray(y)), *style, **kwargs)
 
 
 def tank_names(traj: Trajectory) -> list[str]:
@@ -67,33 +90,38 @@ def plot_waves(ax, traj: Trajectory, tanks: Sequence[str] | None = None, directi
     """Wall wave height (mm) of ``tanks`` (all by default) along each of ``directions``."""
     for tank in tank_names(traj) if tanks is None else tanks:
         for d in directions:
-            ax.plot(traj.t, MM * traj.output(f"wave_{tank}_{d}"), lw=1, label=f"{label}{tank}, +{d} wall", **style)
+            line(ax, traj.t, MM * traj.output(f"wave_{tank}_{d}"), lw=1, label=f"{label}{tank}, +{d} wall", **style)
     _finish(ax, "wall wave height (mm)")
 
 
 def plot_rates(ax, traj: Trajectory, axes: str = "xyz", label: str = "", **style) -> None:
     """Body angular rates w_x, w_y, w_z (deg/s) for each letter of ``axes``."""
     for a in axes:
-        ax.plot(traj.t, DEG * traj.state(f"w{a}"), lw=1, label=f"{label}w{a}", **style)
+        line(ax, traj.t, DEG * traj.state(f"w{a}"), lw=1, label=f"{label}w{a}", **style)
     _finish(ax, "angular rate (deg/s)")
 
 
 def plot_dominant_wave(ax, traj: Trajectory, label: str = "", **style) -> None:
     """Signed wall wave height (mm) of whichever tank and direction has the largest at each time."""
-    ax.plot(traj.t, MM * dominant_wave(traj), lw=1, label=label, **style)
+    line(ax, traj.t, MM * dominant_wave(traj), lw=1, label=label, **style)
     _finish(ax, "largest wall wave height (mm)")
 
 
 def _titled(fig: plt.Figure, title: str) -> plt.Figure:
     """Title the figure; panels stacked on a shared x axis keep its label on the bottom row only
-    (side-by-side panels keep all their labels)."""
+    (side-by-side panels keep all their labels). The margins are fixed (a tight layout would draw
+    the figure once more): labels and legends beyond them are kept by the tight bounding box the
+    figure is saved with (:func:`slosh_ocp.output.files.save_figure`)."""
+    rows, columns = fig.axes[0].get_subplotspec().get_geometry()[:2] if fig.axes else (1, 1)
     for ax in fig.axes:
         spec = ax.get_subplotspec()
         if spec is not None and not spec.is_last_row() and len(ax.get_shared_x_axes().get_siblings(ax)) > 1:
             ax.set_xlabel("")
             ax.tick_params(labelbottom=False)
     fig.suptitle(title)
-    fig.tight_layout()
+    height = fig.get_figheight()
+    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.6 / height, top=1 - 0.55 / height,
+                        hspace=0.55 * rows / height, wspace=0.3 if columns > 1 else 0.2)
     return fig
 
 
@@ -112,7 +140,7 @@ def driver_figure(t: np.ndarray, u: np.ndarray, input_names: Sequence[str] = INP
     fig, axes = plt.subplots(len(panels), 1, figsize=(7, 2.6 * len(panels)), sharex=True, squeeze=False)
     for ax, (kind, unit, idx) in zip(axes[:, 0], panels):
         for i in idx:
-            ax.plot(t, u[:, i], lw=1.2, label=names[i])
+            line(ax, t, u[:, i], lw=1.2, label=names[i])
         if not idx:
             ax.plot(t, np.zeros_like(t), "k-", lw=1, label="no input (all channels zero)")
         _finish(ax, f"{kind} ({unit})")
@@ -134,7 +162,7 @@ def attitude_figure(traj: Trajectory, title: str = "attitude") -> plt.Figure:
     plot_rates(axes[0], traj)
     axes[0].set_title("body angular rate", fontsize=10)
     for name in ("roll", "pitch", "yaw"):
-        axes[1].plot(traj.t, DEG * traj.output(name), lw=1, label=name)
+        line(axes[1], traj.t, DEG * traj.output(name), lw=1, label=name)
     _finish(axes[1], "attitude angle (deg)", "3-2-1 Euler angles")
     return _titled(fig, title)
 
@@ -146,15 +174,15 @@ def velocity_figure(traj: Trajectory, title: str = "velocity") -> plt.Figure:
     panels = 1 if traj.inertial is None else 2
     fig, axes = plt.subplots(panels, 1, figsize=(8, 3.2 * panels), sharex=True, squeeze=False)
     for a in "xyz":
-        axes[0, 0].plot(traj.t, MM * traj.state(f"v{a}"), lw=1, label=f"v{a}")
+        line(axes[0, 0], traj.t, MM * traj.state(f"v{a}"), lw=1, label=f"v{a}")
     _finish(axes[0, 0], "velocity (mm/s)", "velocity of o, body axes, relative to the thrust-following flight")
     if traj.inertial is not None:
         ax = axes[1, 0]
         colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
         for a, colour in zip("xyz", colours):
-            ax.plot(traj.t, traj.translation(f"v{a}_cm_N"), lw=1, color=colour, label=f"v{a} of the mass centre")
-            ax.plot(traj.t, traj.translation(f"dv{a}_thrust_N"), "--", lw=0.8, color=colour,
-                    label=f"dv{a} of the thrust alone")
+            line(ax, traj.t, traj.translation(f"v{a}_cm_N"), lw=1, color=colour, label=f"v{a} of the mass centre")
+            line(ax, traj.t, traj.translation(f"dv{a}_thrust_N"), "--", lw=0.8, color=colour,
+                 label=f"dv{a} of the thrust alone")
         _finish(ax, "velocity (m/s)", "mass-centre velocity in inertial axes, the thrust's own Delta-v included")
     return _titled(fig, title)
 
@@ -169,7 +197,7 @@ def loads_figure(traj: Trajectory, title: str = "slosh loads") -> plt.Figure:
         for (k, tank, name), keep, col in zip(names, _nonzero(values), values.T):
             if keep:
                 style = {"x": "-", "y": "--", "z": ":"}[name[1]]
-                ax.plot(traj.t, col, style, color=colours[k % len(colours)], lw=1, label=f"{name[:2]}, {tank}")
+                line(ax, traj.t, col, style, color=colours[k % len(colours)], lw=1, label=f"{name[:2]}, {tank}")
         what = "force on the body" if kind == "F" else "moment about the body centre"
         _finish(ax, f"{'force' if kind == 'F' else 'moment'} ({unit})", f"liquid {what}")
     return _titled(fig, title)

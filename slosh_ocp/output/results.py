@@ -10,19 +10,21 @@ from __future__ import annotations
 import io
 import os
 import pathlib
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from ..analysis.linear import LinearModel
-from ..design.verify import Verification
 from ..model.names import INERTIAL_COLUMNS, INPUT_NAMES, TIMESERIES_BODY_COLUMNS, signal_unit
 from ..model.spacecraft import Spacecraft
-from ..sim.drivers import Driver
-from ..sim.simulate import Trajectory
 from . import files
 from .documents import bode_csv, modes_csv, sweep_csv
 from .exports import linear_mat, linear_npz, timeseries_parquet
+
+if TYPE_CHECKING:  # annotations only: a simulation's files need neither the linear nor the design layer
+    from ..analysis.linear import LinearModel
+    from ..design.verify import Verification
+    from ..sim.drivers import Driver
+    from ..sim.simulate import Trajectory
 
 #: The frame and reference of every translation column (and of the maneuver summaries' velocities).
 FRAMES = {
@@ -85,6 +87,7 @@ def summary(traj: Trajectory, sc: Spacecraft, driver: Driver) -> dict[str, Any]:
         "final": {n: float(v) for n, v in zip(names, table[-1])},
         "peaks": peaks(traj),
         "run_time_s": traj.run_time_s,
+        "engine": traj.engine,
     }
 
 
@@ -93,34 +96,37 @@ Inputs = Sequence[str | os.PathLike]
 
 def write_simulation(out_dir: str | pathlib.Path, traj: Trajectory, doc: dict[str, Any], title: str,
                      warnings: Sequence[str] = (), inputs: Inputs = (),
-                     timeseries_format: str = "csv") -> dict[str, Any]:
+                     timeseries_format: str = "csv", plots: bool = True) -> dict[str, Any]:
     """Write timeseries.csv (or .parquet), summary.json (``doc`` with the validity ``warnings``) and
-    the figures into ``out_dir`` as one set. Returns the summary document as written (with its
-    ``files`` list)."""
-    return write_run(out_dir, "simulate", traj, doc, title, {}, warnings, inputs, timeseries_format)
+    the figures (unless not ``plots``) into ``out_dir`` as one set. Returns the summary document
+    as written (with its ``files`` list)."""
+    return write_run(out_dir, "simulate", traj, doc, title, {}, warnings, inputs, timeseries_format, plots)
 
 
 def write_maneuver(out_dir: str | pathlib.Path, command: str, v: Verification, driver: Driver, doc: dict[str, Any],
-                   title: str, warnings: Sequence[str] = (), inputs: Inputs = ()) -> dict[str, Any]:
+                   title: str, warnings: Sequence[str] = (), inputs: Inputs = (), plots: bool = True) -> dict[str, Any]:
     """driver.csv, the re-simulated timeseries.csv, summary.json (``doc`` plus the verification's
-    measures and the validity ``warnings``) and the figures, as one set."""
+    measures and the validity ``warnings``) and the figures (unless not ``plots``), as one set."""
     return write_run(out_dir, command, v.trajectory, dict(doc, **v.summary()), title,
-                     {"driver.csv": driver.to_csv_text()}, warnings, inputs)
+                     {"driver.csv": driver.to_csv_text()}, warnings, inputs, plots=plots)
 
 
 def write_run(out_dir: str | pathlib.Path, command: str, traj: Trajectory, doc: dict[str, Any], title: str,
               extra: dict[str, Any], warnings: Sequence[str] = (), inputs: Inputs = (),
-              timeseries_format: str = "csv") -> dict[str, Any]:
-    """The figures, timeseries.csv (or timeseries.parquet), ``extra`` files and summary.json
-    (``doc`` plus its ``files`` list and ``warnings``) into ``out_dir`` as the result set of
-    ``command``; returns the summary as written."""
-    from .plots import simulation_figures  # matplotlib only when figures are written
-
+              timeseries_format: str = "csv", plots: bool = True) -> dict[str, Any]:
+    """The figures (unless not ``plots``), timeseries.csv (or timeseries.parquet), ``extra`` files
+    and summary.json (``doc`` plus its ``files`` list and ``warnings``) into ``out_dir`` as the
+    result set of ``command``; returns the summary as written."""
     if timeseries_format == "parquet":
         series = {"timeseries.parquet": timeseries_parquet(*timeseries_columns(traj), {"title": title})}
     else:
         series = {"timeseries.csv": timeseries_csv(traj)}
-    contents: dict[str, Any] = dict(simulation_figures(traj, title), **extra, **series)
+    figures: dict[str, Any] = {}
+    if plots:
+        from .plots import simulation_figures  # matplotlib only when figures are drawn
+
+        figures = simulation_figures(traj, title)
+    contents: dict[str, Any] = dict(figures, **extra, **series)
     doc = dict(doc, files=sorted([*contents, "summary.json"]), warnings=list(warnings))
     contents["summary.json"] = doc
     _write_figures(out_dir, command, contents, inputs)
@@ -129,53 +135,64 @@ def write_run(out_dir: str | pathlib.Path, command: str, traj: Trajectory, doc: 
 
 def _write_figures(out_dir: str | pathlib.Path, command: str, contents: dict[str, Any], inputs: Inputs) -> None:
     """Write ``contents`` (texts, documents and figures) into ``out_dir`` as one set; close the figures."""
-    import matplotlib.pyplot as plt
-
     try:
         files.write_folder(out_dir, contents, command, inputs)
     finally:
-        for value in contents.values():
-            if isinstance(value, plt.Figure):
-                plt.close(value)
+        figures = [value for value in contents.values() if hasattr(value, "savefig")]
+        if figures:
+            import matplotlib.pyplot as plt
+
+            for figure in figures:
+                plt.close(figure)
 
 
 def write_linear(out_dir: str | pathlib.Path, lin: LinearModel, doc: dict[str, Any], title: str,
-                 inputs: Inputs = (), matrix_format: str = "json") -> None:
-    """linear.json (``doc``), modes.csv, eigenvalues.png and, for ``matrix_format`` npz or mat,
-    linear.npz or linear.mat into ``out_dir`` as one set."""
-    from .plots import eigenvalue_figure
-
+                 inputs: Inputs = (), matrix_format: str = "json", plots: bool = True) -> None:
+    """linear.json (``doc``), modes.csv, eigenvalues.png (unless not ``plots``) and, for
+    ``matrix_format`` npz or mat, linear.npz or linear.mat into ``out_dir`` as one set."""
     contents: dict[str, Any] = {"linear.json": doc, "modes.csv": modes_csv(doc["coupled_modes"])}
     if matrix_format != "json":
         contents[f"linear.{matrix_format}"] = {"npz": linear_npz, "mat": linear_mat}[matrix_format](lin)
-    contents["eigenvalues.png"] = eigenvalue_figure(np.linalg.eigvals(lin.A), lin.modes, title)
+    if plots:
+        from .plots import eigenvalue_figure
+
+        contents["eigenvalues.png"] = eigenvalue_figure(np.linalg.eigvals(lin.A), lin.modes, title)
     _write_figures(out_dir, "linearize", contents, inputs)
 
 
-def write_bode(out_dir: str | pathlib.Path, doc: dict[str, Any], title: str, inputs: Inputs = ()) -> None:
-    """bode.json (``doc``), bode.csv and bode.png into ``out_dir`` as one set."""
-    from .plots import bode_figure
+def write_bode(out_dir: str | pathlib.Path, doc: dict[str, Any], title: str, inputs: Inputs = (),
+               plots: bool = True) -> None:
+    """bode.json (``doc``), bode.csv and bode.png (unless not ``plots``) into ``out_dir`` as one set."""
+    contents: dict[str, Any] = {"bode.json": doc, "bode.csv": bode_csv(doc)}
+    if plots:
+        from .plots import bode_figure
 
-    _write_figures(out_dir, "bode", {"bode.json": doc, "bode.csv": bode_csv(doc), "bode.png": bode_figure(doc, title)},
-                   inputs)
+        contents["bode.png"] = bode_figure(doc, title)
+    _write_figures(out_dir, "bode", contents, inputs)
 
 
 def write_margins(out_dir: str | pathlib.Path, report: Any, doc: dict[str, Any], title: str,
-                  inputs: Inputs = ()) -> None:
-    """margins.json (``doc``), loop_bode.png and nichols.png into ``out_dir`` as one set."""
-    from .plots import loop_bode_figure, nichols_figure
+                  inputs: Inputs = (), plots: bool = True) -> None:
+    """margins.json (``doc``), loop_bode.png and nichols.png (unless not ``plots``) into ``out_dir``
+    as one set."""
+    contents: dict[str, Any] = {"margins.json": doc}
+    if plots:
+        from .plots import loop_bode_figure, nichols_figure
 
-    _write_figures(out_dir, "margins", {"margins.json": doc,
-                                        "loop_bode.png": loop_bode_figure(report, f"{title}: loop transfer"),
-                                        "nichols.png": nichols_figure(report, f"{title}: Nichols chart")}, inputs)
+        contents["loop_bode.png"] = loop_bode_figure(report, f"{title}: loop transfer")
+        contents["nichols.png"] = nichols_figure(report, f"{title}: Nichols chart")
+    _write_figures(out_dir, "margins", contents, inputs)
 
 
-def write_sweep(out_dir: str | pathlib.Path, doc: dict[str, Any], title: str, inputs: Inputs = ()) -> None:
-    """sweep.json (``doc``), sweep.csv and sweep.png into ``out_dir``, all or none."""
-    from .plots import sweep_figure
+def write_sweep(out_dir: str | pathlib.Path, doc: dict[str, Any], title: str, inputs: Inputs = (),
+                plots: bool = True) -> None:
+    """sweep.json (``doc``), sweep.csv and sweep.png (unless not ``plots``) into ``out_dir``, all or none."""
+    contents: dict[str, Any] = {"sweep.json": doc, "sweep.csv": sweep_csv(doc)}
+    if plots:
+        from .plots import sweep_figure
 
-    _write_figures(out_dir, "linearize", {"sweep.json": doc, "sweep.csv": sweep_csv(doc),
-                                          "sweep.png": sweep_figure(doc, title)}, inputs)
+        contents["sweep.png"] = sweep_figure(doc, title)
+    _write_figures(out_dir, "linearize", contents, inputs)
 
 
 def burn_csv(run) -> str:
@@ -190,9 +207,11 @@ def burn_csv(run) -> str:
 
 
 def write_burn(out_dir: str | pathlib.Path, run, doc: dict[str, Any], title: str,
-               warnings: Sequence[str] = (), inputs: Inputs = ()) -> dict[str, Any]:
-    """A draining run: the simulation's files plus burn.csv and burn.png, all or none."""
-    from .plots import burn_figure
+               warnings: Sequence[str] = (), inputs: Inputs = (), plots: bool = True) -> dict[str, Any]:
+    """A draining run: the simulation's files plus burn.csv and burn.png (unless not ``plots``), all or none."""
+    extra: dict[str, Any] = {"burn.csv": burn_csv(run)}
+    if plots:
+        from .plots import burn_figure
 
-    extra = {"burn.csv": burn_csv(run), "burn.png": burn_figure(run, title)}
-    return write_run(out_dir, "simulate", run.trajectory, doc, title, extra, warnings, inputs)
+        extra["burn.png"] = burn_figure(run, title)
+    return write_run(out_dir, "simulate", run.trajectory, doc, title, extra, warnings, inputs, plots=plots)
