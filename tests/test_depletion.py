@@ -18,7 +18,7 @@ from slosh_ocp.sim.depletion import G0, Burn, drained_mass, simulate_burn
 from slosh_ocp.sim.drivers import build_driver
 from slosh_ocp.sim.simulate import simulate_rk4
 
-from conftest import MODELS, tomllib
+from conftest import MODELS, needs_cc, tomllib
 
 FILLS = MODELS / "paper_two_tanks_fills.toml"
 
@@ -132,3 +132,19 @@ def test_draining_below_the_range_is_refused(mission):
     with pytest.raises(SimulationError, match=r"drains below tanks\[0\]\.fill_range"):
         simulate_burn(mission, build_driver("step", fmax=0.0, pulse=1.0, ramp=1.0, axis="x"), 50.0, 0.5,
                       Burn.constant([10.0, 0.0]))
+
+
+@needs_cc
+@pytest.mark.slow
+def test_a_compiled_burn_equals_the_virtual_machine(mission, tmp_path, monkeypatch):
+    """The draining run stepped in compiled C (parameters varying within each step) equals the
+    virtual machine's to 1e-12 relative: states, outputs and the fills it reports."""
+    monkeypatch.setenv("SLOSH_OCP_CACHE", str(tmp_path))
+    driver = build_driver("step", fmax=10.0, pulse=4.0, ramp=1.0, axis="x")
+    burn = Burn.constant([1.0, 0.5])
+    vm = simulate_burn(mission, driver, 8.0, 0.01, burn, engine="vm")
+    c = simulate_burn(mission, driver, 8.0, 0.01, burn, engine="compiled")
+    assert (vm.trajectory.engine, c.trajectory.engine) == ("vm", "compiled")
+    for a, b in ((c.trajectory.x, vm.trajectory.x), (c.trajectory.y, vm.trajectory.y), (c.fill_m, vm.fill_m)):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+    assert vm.fill_m[0, 0] - vm.fill_m[-1, 0] > 1e-3  # m: the tank did drain
