@@ -16,6 +16,7 @@ import contextlib
 import ctypes
 import errno
 import glob
+import io
 import json
 import os
 import pathlib
@@ -84,15 +85,27 @@ def write_json(path: str | os.PathLike, data: Any) -> pathlib.Path:
 
 #: Margin (inches) around the tight bounding box of a saved figure (matplotlib's default).
 FIGURE_PAD_IN = 0.1
+#: Resolution of every PNG the tool writes.
+FIGURE_DPI = 130
 
 
-def save_figure(path: str | os.PathLike, fig) -> pathlib.Path:
-    """Save a matplotlib figure as PNG atomically, cropped to its tight bounding box (every label
-    and legend kept). The box is measured with the canvas's renderer, so the figure is rendered
-    and encoded once (``bbox_inches="tight"`` renders and encodes it twice)."""
-    renderer = getattr(fig.canvas, "get_renderer", None)
-    box = fig.get_tightbbox(renderer()).padded(FIGURE_PAD_IN) if renderer else "tight"
-    return _atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=130, bbox_inches=box))
+def figure_png(fig, crop: bool = True) -> bytes:
+    """A matplotlib figure as PNG bytes: cropped to its tight bounding box (every label and
+    legend kept; the box is measured with the canvas's renderer, so the figure is rendered and
+    encoded once, where ``bbox_inches="tight"`` does both twice), or, with ``crop=False``, the
+    whole figure as laid out (one rendering less again: for figures whose margins fit)."""
+    box = None
+    if crop:
+        renderer = getattr(fig.canvas, "get_renderer", None)
+        box = fig.get_tightbbox(renderer()).padded(FIGURE_PAD_IN) if renderer else "tight"
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=FIGURE_DPI, bbox_inches=box)
+    return buffer.getvalue()
+
+
+def save_figure(path: str | os.PathLike, fig, crop: bool = True) -> pathlib.Path:
+    """Save a matplotlib figure as PNG atomically (:func:`figure_png`)."""
+    return write_bytes(path, figure_png(fig, crop))
 
 
 # --- result folders ------------------------------------------------------------------------------

@@ -109,9 +109,10 @@ def plot_dominant_wave(ax, traj: Trajectory, label: str = "", **style) -> None:
 
 def _titled(fig: plt.Figure, title: str) -> plt.Figure:
     """Title the figure; panels stacked on a shared x axis keep its label on the bottom row only
-    (side-by-side panels keep all their labels). The margins are fixed (a tight layout would draw
-    the figure once more): labels and legends beyond them are kept by the tight bounding box the
-    figure is saved with (:func:`slosh_ocp.output.files.save_figure`)."""
+    (side-by-side panels keep all their labels). The margins are fixed, in inches, wide enough for
+    the tick labels and axis labels, and widened on the right for a legend beside its panel (a
+    tight layout would lay the whole figure out once more), so the figure can be saved uncropped
+    (:func:`slosh_ocp.output.files.figure_png`)."""
     rows, columns = fig.axes[0].get_subplotspec().get_geometry()[:2] if fig.axes else (1, 1)
     for ax in fig.axes:
         spec = ax.get_subplotspec()
@@ -119,9 +120,16 @@ def _titled(fig: plt.Figure, title: str) -> plt.Figure:
             ax.set_xlabel("")
             ax.tick_params(labelbottom=False)
     fig.suptitle(title)
-    height = fig.get_figheight()
-    fig.subplots_adjust(left=0.1, right=0.97, bottom=0.6 / height, top=1 - 0.55 / height,
+    width, height = fig.get_size_inches()
+    right = 1 - 0.25 / width
+    fig.subplots_adjust(left=0.9 / width, right=right, bottom=0.6 / height, top=1 - 0.55 / height,
                         hspace=0.55 * rows / height, wspace=0.3 if columns > 1 else 0.2)
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    renderer = getattr(fig.canvas, "get_renderer", None)
+    if legends and renderer:  # a legend placed beside its panel: make room for it
+        beyond = max(legend.get_window_extent(renderer()).x1 for legend in legends) - fig.bbox.x1
+        if beyond > 0:
+            fig.subplots_adjust(right=right - (beyond + 0.1 * fig.dpi) / fig.bbox.width)
     return fig
 
 

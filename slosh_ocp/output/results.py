@@ -123,9 +123,13 @@ def write_run(out_dir: str | pathlib.Path, command: str, traj: Trajectory, doc: 
         series = {"timeseries.csv": timeseries_csv(traj)}
     figures: dict[str, Any] = {}
     if plots:
+        import matplotlib.pyplot as plt
+
         from .plots import simulation_figures  # matplotlib only when figures are drawn
 
-        figures = simulation_figures(traj, title)
+        for name, fig in simulation_figures(traj, title).items():  # fixed margins that fit: no crop
+            figures[name] = files.figure_png(fig, crop=False)
+            plt.close(fig)
     contents: dict[str, Any] = dict(figures, **extra, **series)
     doc = dict(doc, files=sorted([*contents, "summary.json"]), warnings=list(warnings))
     contents["summary.json"] = doc

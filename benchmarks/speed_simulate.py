@@ -1,0 +1,156 @@
+"""Rows of the speed table (``benchmarks/speed.py``): ``simulate`` against Basilisk, in one run.
+
+Measured, each best of ``repeat`` (3, ``--quick`` 2):
+
+* integration of the four-tank N = 5 model (``paper_layout_four_square``, 132 states), 100 s at
+  dt = 0.01 s (10 000 RK4 steps) under a 10 N, 10 s push along x: ``Trajectory.run_time_s`` of
+  ``simulate`` with the compiled engine (the library loaded from the cache) and with the CasADi
+  virtual machine; against Basilisk's ``ExecuteSimulation`` of the same push and horizon with
+  four spring-mass particles (the main job's two tanks with one lateral mode each, exported by
+  ``basilisk_export``, flown by ``benchmarks/basilisk_script.py`` in its own process);
+* the main job of the README (``slosh-ocp simulate models/paper_two_tanks_h06.toml ...``, figures
+  included), its whole process as a subprocess (wall time, the compiled libraries cached), and
+  the same with ``--no-plots``; against Basilisk's whole script as a subprocess;
+* the main job's first run into an empty cache (it compiles) against the cached run, and whether
+  the cached runs compiled nothing (the cache's files unchanged).
+
+Targets (issue 20): integration at least 10x faster than Basilisk's ExecuteSimulation; the main
+job's whole process under 1.5x Basilisk's whole script.
+
+    python benchmarks/speed_simulate.py [--quick] [--json]
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any, Callable
+from unittest import mock
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+MAIN_JOB = ["simulate", str(REPO / "models" / "paper_two_tanks_h06.toml"), "--driver", "step", "--fmax", "10",
+            "--pulse", "10", "--axis", "x", "--duration", "100", "--dt", "0.01"]
+FOUR_TANKS = REPO / "models" / "paper_layout_four_square.toml"
+BASILISK_SCRIPT = REPO / "benchmarks" / "basilisk_script.py"
+INTEGRATION_TARGET = 0.1  #: ours / Basilisk's ExecuteSimulation: at least 10x faster
+PROCESS_TARGET = 1.5  #: ours / Basilisk's whole script
+
+
+def best(call: Callable[[], float], repeat: int) -> float:
+    """The smallest of ``repeat`` results of ``call()`` (seconds)."""
+    return min(call() for _ in range(repeat))
+
+
+def wall(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, str]:
+    """Wall time (s) and standard output of a subprocess that must succeed."""
+    start = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    seconds = time.perf_counter() - start
+    if proc.returncode != 0:
+        raise SystemExit(f"speed_simulate: {' '.join(cmd)} failed:\n{proc.stderr.strip()}")
+    return seconds, proc.stdout
+
+
+def files_of(folder: pathlib.Path) -> dict[str, int]:
+    """{file name: modification time in ns} of a folder's files."""
+    return {p.name: p.stat().st_mtime_ns for p in folder.iterdir()} if folder.is_dir() else {}
+
+
+def basilisk_runs(work: pathlib.Path, repeat: int) -> tuple[float, float, int]:
+    """(best ExecuteSimulation s, best whole script s, particles) of Basilisk flying the main job's
+    vehicle with one lateral mode per tank."""
+    from slosh_ocp.analysis.basilisk import basilisk_export
+    from slosh_ocp.model.config import load_config
+    from slosh_ocp.model.spacecraft import Spacecraft
+
+    vehicle = work / "vehicle.json"
+    config = dataclasses.replace(load_config(REPO / "models" / "paper_two_tanks_h06.toml"), modes=1)
+    vehicle.write_text(json.dumps(basilisk_export(Spacecraft(config))))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # Basilisk alone
+    execute, whole = [], []
+    for _ in range(repeat):
+        seconds, out = wall([sys.executable, str(BASILISK_SCRIPT), str(vehicle), str(work / "basilisk.csv")], env)
+        report = json.loads(out)
+        execute.append(report["execute_s"])
+        whole.append(seconds)
+    return min(execute), min(whole), report["particles"]
+
+
+def integration(repeat: int) -> dict[str, float]:
+    """Seconds of the four-tank 100 s run's RK4 stepping, compiled (cached) and in the VM."""
+    from slosh_ocp.model.config import load_config
+    from slosh_ocp.model.spacecraft import Spacecraft
+    from slosh_ocp.sim.drivers import step
+    from slosh_ocp.sim.simulate import propagator, simulate_rk4
+
+    sc = Spacecraft(load_config(FOUR_TANKS))
+    driver = step(10.0, 10.0, "x")
+    start = time.perf_counter()
+    if propagator(sc, "compiled").engine != "compiled":
+        raise SystemExit("speed_simulate: the compiled engine is not available (no C compiler?)")
+    load_s = time.perf_counter() - start
+    out = {"states": sc.nx, "propagator_s": load_s}
+    for engine in ("compiled", "vm"):
+        out[engine] = best(lambda e=engine: simulate_rk4(sc, driver, 100.0, 0.01, engine=e).run_time_s, repeat)
+    return out
+
+
+def main_job(work: pathlib.Path, repeat: int) -> dict[str, Any]:
+    """The main job's whole process: first into an empty cache, then cached (with and without figures)."""
+    env = dict(os.environ, SLOSH_OCP_CACHE=str(work / "cache"), SLOSH_OCP_ENGINE="compiled", MPLBACKEND="Agg")
+    cli = [sys.executable, "-m", "slosh_ocp.cli", *MAIN_JOB, "--out"]
+    first, _ = wall([*cli, str(work / "first")], env)
+    compiled = files_of(work / "cache")
+    plots = best(lambda: wall([*cli, str(work / "plots")], env)[0], repeat)
+    batch = best(lambda: wall([*cli, str(work / "batch"), "--no-plots"], env)[0], repeat)
+    return {"first_s": first, "cached_s": plots, "no_plots_s": batch, "libraries": len(compiled),
+            "cache_untouched": bool(compiled) and files_of(work / "cache") == compiled}
+
+
+def rows(quick: bool) -> list[dict[str, Any]]:
+    """The simulate rows of the speed table, every ratio from this run."""
+    repeat = 2 if quick else 3
+    with tempfile.TemporaryDirectory(prefix="speed-simulate-") as tmp:
+        work = pathlib.Path(tmp)
+        with mock.patch.dict(os.environ, {"SLOSH_OCP_CACHE": str(work / "library-cache")}):  # compiles in this run
+            ours = integration(repeat)
+        job = main_job(work, repeat)
+        execute_s, script_s, particles = basilisk_runs(work, repeat)
+    four = f"four tanks N = 5 ({ours['states']} states), 10 000 RK4 steps"
+    bsk = f"Basilisk {particles} particles"
+    return [
+        {"what": f"simulate integration, compiled: {four} (compiled once: {ours['propagator_s']:.1f} s)",
+         "measured": f"{ours['compiled']:.3f} s",
+         "reference": f"{bsk}, ExecuteSimulation {execute_s:.3f} s", "ratio": ours["compiled"] / execute_s,
+         "target": f"<= {INTEGRATION_TARGET:g} (10x faster)",
+         "met": ours["compiled"] / execute_s <= INTEGRATION_TARGET},
+        {"what": f"simulate integration, CasADi VM: {four}", "measured": f"{ours['vm']:.3f} s",
+         "reference": f"{bsk}, ExecuteSimulation {execute_s:.3f} s (earlier 1.2-1.5 s incl. build)",
+         "ratio": ours["vm"] / execute_s, "target": "none (the engine before this issue)", "met": True},
+        {"what": "main job, whole process (figures; libraries cached)", "measured": f"{job['cached_s']:.2f} s",
+         "reference": f"{bsk}, whole script {script_s:.2f} s", "ratio": job["cached_s"] / script_s,
+         "target": f"< {PROCESS_TARGET:g}", "met": job["cached_s"] / script_s < PROCESS_TARGET},
+        {"what": "main job, whole process, --no-plots", "measured": f"{job['no_plots_s']:.2f} s",
+         "reference": f"{bsk}, whole script {script_s:.2f} s", "ratio": job["no_plots_s"] / script_s,
+         "target": f"< {PROCESS_TARGET:g}", "met": job["no_plots_s"] / script_s < PROCESS_TARGET},
+        {"what": f"main job, first run into an empty cache (compiles {job['libraries']} libraries)",
+         "measured": f"{job['first_s']:.2f} s", "reference": f"cached run {job['cached_s']:.2f} s",
+         "ratio": job["first_s"] / job["cached_s"], "target": "cached runs compile nothing",
+         "met": job["cache_untouched"]},
+    ]
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="best of 2 instead of 3")
+    parser.add_argument("--json", action="store_true", help="print the rows as JSON")
+    args = parser.parse_args()
+    from speed import report  # benchmarks/speed.py, beside this file
+
+    report(rows, args.quick, args.json)
