@@ -3,10 +3,13 @@
 Reads a vehicle written by ``slosh-ocp emm --basilisk FILE`` (hub, linearSpringMassDamper
 particles, the thrust as extForceTorque), pushes it by 10 N along body x for 10 s and flies it
 100 s with Basilisk's RK4 at dt = 0.01 s, records the spacecraft states and writes them as CSV:
-what a Basilisk user runs to get the main job's answer, without figures. It imports nothing of
-slosh_ocp, so timing it as a process times Basilisk alone.
+what a Basilisk user runs to get the main job's answer, without figures. Of slosh_ocp it imports
+only :mod:`slosh_ocp.analysis.basilisk_flight` (which imports Basilisk and the error family), so
+timing it as a process times Basilisk and a few milliseconds of ours.
 
-    python benchmarks/basilisk_script.py VEHICLE.json OUT.csv
+    python benchmarks/basilisk_script.py VEHICLE.json OUT.csv [PARTICLES]
+
+``PARTICLES``: fly only the first so many particles (0: the hub alone; default all).
 
 Prints one JSON line: the particles, the steps and the wall time of ``ExecuteSimulation`` (s).
 """
@@ -17,51 +20,29 @@ import sys
 import time
 
 import numpy as np
-from Basilisk.simulation import extForceTorque, linearSpringMassDamper, spacecraft
-from Basilisk.utilities import SimulationBaseClass, macros
+
+from slosh_ocp.analysis.basilisk_flight import build_flight
 
 DT_S, DURATION_S, PUSH_N, PUSH_S = 0.01, 100.0, 10.0, 10.0
 
 
-def main(vehicle_path: str, out_path: str) -> None:
+def main(vehicle_path: str, out_path: str, count: str | None = None) -> None:
     with open(vehicle_path) as handle:
         doc = json.load(handle)
-    sim = SimulationBaseClass.SimBaseClass()
-    sim.CreateNewProcess("slosh").addTask(sim.CreateNewTask("dynamics", macros.sec2nano(DT_S)))
-    vehicle = spacecraft.Spacecraft()
-    vehicle.ModelTag = doc["spacecraft"]["ModelTag"]
-    for key, value in doc["spacecraft"]["hub"].items():
-        setattr(vehicle.hub, key, value)
-    particles = []
-    for entry in doc["linearSpringMassDamper"]:
-        particle = linearSpringMassDamper.LinearSpringMassDamper()
-        for key, value in entry.items():
-            setattr(particle, key, value)
-        vehicle.addStateEffector(particle)
-        particles.append(particle)
-    thrust, push = extForceTorque.ExtForceTorque(), extForceTorque.ExtForceTorque()
-    for key, value in doc["extForceTorque"].items():
-        setattr(thrust, key, value)
-    push.ModelTag = "push"
-    for effector in (thrust, push):
-        vehicle.addDynamicEffector(effector)
-        sim.AddModelToTask("dynamics", effector)
-    sim.AddModelToTask("dynamics", vehicle)
-    recorder = vehicle.scStateOutMsg.recorder()
-    sim.AddModelToTask("dynamics", recorder)
-    sim.InitializeSimulation()
+    if count is not None:
+        doc["linearSpringMassDamper"] = doc["linearSpringMassDamper"][:int(count)]
+    flight = build_flight(doc, DT_S)
     start = time.perf_counter()
-    for until, force in ((PUSH_S, PUSH_N), (DURATION_S, 0.0)):
-        push.extForce_B = [force, 0.0, 0.0]
-        sim.ConfigureStopTime(macros.sec2nano(until))
-        sim.ExecuteSimulation()
+    flight.fly_until(PUSH_S, (PUSH_N, 0.0, 0.0))
+    flight.fly_until(DURATION_S)
     execute_s = time.perf_counter() - start
-    table = np.column_stack([recorder.times() * 1e-9, recorder.sigma_BN, recorder.omega_BN_B, recorder.r_CN_N,
-                             recorder.v_CN_N])
+    r = flight.recorder
+    table = np.column_stack([r.times() * 1e-9, r.sigma_BN, r.omega_BN_B, r.r_CN_N, r.v_CN_N])
     header = "t,sigma1,sigma2,sigma3,wx,wy,wz,x_cm_N,y_cm_N,z_cm_N,vx_cm_N,vy_cm_N,vz_cm_N"
     np.savetxt(out_path, table, delimiter=",", fmt="%.15g", header=header, comments="")
-    print(json.dumps({"particles": len(particles), "steps": int(round(DURATION_S / DT_S)), "execute_s": execute_s}))
+    print(json.dumps({"particles": len(doc["linearSpringMassDamper"]), "steps": int(round(DURATION_S / DT_S)),
+                      "execute_s": execute_s}))
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:3])
+    main(*sys.argv[1:4])

@@ -17,7 +17,8 @@ carries 1e-17 residues rather than zeros, which changes the instruction count):
   the fitted value at the largest I), so linear growth can be read off.
 
 Then the paper's four-tank square layout (``models/paper_layout_four_square.toml``): build time,
-and 100 s of a 10 N, 10 s step on Fx at dt = 0.01 s with ``simulate_rk4`` -- the first call on a
+and 100 s of a 10 N, 10 s step on Fx at dt = 0.01 s with ``simulate_rk4`` in the CasADi virtual machine
+(``engine="vm"``; the compiled engine is in ``benchmarks/speed_simulate.py``) -- the first call on a
 freshly built spacecraft (which also builds the RK4 propagator) and a second call (propagator
 cached) -- each as the whole call and as ``Trajectory.run_time_s`` (the time-stepping part) --
 and with ``simulate_cvodes`` on the same grid.
@@ -217,8 +218,8 @@ def main() -> None:
     sc, blocks_s, symbolic_s = build(cfg)  # fresh: its RK4 propagator is not cached yet
     layout_build = blocks_s + symbolic_s
     driver = step(fmax=10.0, pulse=10.0, axis="x")
-    cold, cold_s = timed(lambda: simulate_rk4(sc, driver, duration, DT))
-    warm, warm_s = timed(lambda: simulate_rk4(sc, driver, duration, DT))
+    cold, cold_s = timed(lambda: simulate_rk4(sc, driver, duration, DT, engine="vm"))
+    warm, warm_s = timed(lambda: simulate_rk4(sc, driver, duration, DT, engine="vm"))
     cv, cv_s = timed(lambda: simulate_cvodes(sc, driver, warm.t))
     gap = float(np.max(np.abs(warm.x - cv.x)))
     judged = not args.quick

@@ -8,6 +8,7 @@ Measured, each best of ``repeat`` (3, ``--quick`` 2):
   virtual machine; against Basilisk's ``ExecuteSimulation`` of the same push and horizon with
   four spring-mass particles (the main job's two tanks with one lateral mode each, exported by
   ``basilisk_export``, flown by ``benchmarks/basilisk_script.py`` in its own process);
+  and, as a stricter reference, Basilisk's hub alone without particles;
 * the main job of the README (``slosh-ocp simulate models/paper_two_tanks_h06.toml ...``, figures
   included), its whole process as a subprocess (wall time, the compiled libraries cached), and
   the same with ``--no-plots``; against Basilisk's whole script as a subprocess;
@@ -62,9 +63,9 @@ def files_of(folder: pathlib.Path) -> dict[str, int]:
     return {p.name: p.stat().st_mtime_ns for p in folder.iterdir()} if folder.is_dir() else {}
 
 
-def basilisk_runs(work: pathlib.Path, repeat: int) -> tuple[float, float, int]:
-    """(best ExecuteSimulation s, best whole script s, particles) of Basilisk flying the main job's
-    vehicle with one lateral mode per tank."""
+def basilisk_runs(work: pathlib.Path, repeat: int) -> tuple[float, float, int, float]:
+    """(best ExecuteSimulation s, best whole script s, particles, best ExecuteSimulation s of the
+    hub alone) of Basilisk flying the main job's vehicle with one lateral mode per tank."""
     from slosh_ocp.analysis.basilisk import basilisk_export
     from slosh_ocp.model.config import load_config
     from slosh_ocp.model.spacecraft import Spacecraft
@@ -72,14 +73,15 @@ def basilisk_runs(work: pathlib.Path, repeat: int) -> tuple[float, float, int]:
     vehicle = work / "vehicle.json"
     config = dataclasses.replace(load_config(REPO / "models" / "paper_two_tanks_h06.toml"), modes=1)
     vehicle.write_text(json.dumps(basilisk_export(Spacecraft(config))))
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # Basilisk alone
-    execute, whole = [], []
+    script = [sys.executable, str(BASILISK_SCRIPT), str(vehicle), str(work / "basilisk.csv")]
+    execute, whole, hub = [], [], []
     for _ in range(repeat):
-        seconds, out = wall([sys.executable, str(BASILISK_SCRIPT), str(vehicle), str(work / "basilisk.csv")], env)
+        seconds, out = wall(script)
         report = json.loads(out)
         execute.append(report["execute_s"])
         whole.append(seconds)
-    return min(execute), min(whole), report["particles"]
+        hub.append(json.loads(wall([*script, "0"])[1])["execute_s"])
+    return min(execute), min(whole), report["particles"], min(hub)
 
 
 def integration(repeat: int) -> dict[str, float]:
@@ -121,7 +123,7 @@ def rows(quick: bool) -> list[dict[str, Any]]:
         with mock.patch.dict(os.environ, {"SLOSH_OCP_CACHE": str(work / "library-cache")}):  # compiles in this run
             ours = integration(repeat)
         job = main_job(work, repeat)
-        execute_s, script_s, particles = basilisk_runs(work, repeat)
+        execute_s, script_s, particles, hub_s = basilisk_runs(work, repeat)
     four = f"four tanks N = 5 ({ours['states']} states), 10 000 RK4 steps"
     bsk = f"Basilisk {particles} particles"
     return [
@@ -130,6 +132,10 @@ def rows(quick: bool) -> list[dict[str, Any]]:
          "reference": f"{bsk}, ExecuteSimulation {execute_s:.3f} s", "ratio": ours["compiled"] / execute_s,
          "target": f"<= {INTEGRATION_TARGET:g} (10x faster)",
          "met": ours["compiled"] / execute_s <= INTEGRATION_TARGET},
+        {"what": f"simulate integration, compiled: {four}", "measured": f"{ours['compiled']:.3f} s",
+         "reference": f"Basilisk hub alone (no particle), ExecuteSimulation {hub_s:.3f} s",
+         "ratio": ours["compiled"] / hub_s, "target": f"<= {INTEGRATION_TARGET:g} (stricter than the issue's)",
+         "met": ours["compiled"] / hub_s <= INTEGRATION_TARGET},
         {"what": f"simulate integration, CasADi VM: {four}", "measured": f"{ours['vm']:.3f} s",
          "reference": f"{bsk}, ExecuteSimulation {execute_s:.3f} s (earlier 1.2-1.5 s incl. build)",
          "ratio": ours["vm"] / execute_s, "target": "none (the engine before this issue)", "met": True},

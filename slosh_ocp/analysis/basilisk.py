@@ -29,10 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import AnalysisError, SloshError
+from ..errors import AnalysisError
 from ..model.spacecraft import Spacecraft
 from ..sim.drivers import Driver
 from ..sim.simulate import step_count
+from .basilisk_flight import build_flight
 from .emm import tank_emm
 
 #: Units of the exported attributes.
@@ -150,16 +151,6 @@ class BasiliskRun:
     v_CN_N: np.ndarray
 
 
-def _basilisk():
-    try:
-        from Basilisk.simulation import extForceTorque, linearSpringMassDamper, spacecraft
-        from Basilisk.utilities import SimulationBaseClass, macros
-    except ImportError as exc:
-        raise SloshError("running the export in Basilisk needs the optional package bsk: "
-                         "pip install 'slosh-ocp[basilisk]'") from exc
-    return spacecraft, linearSpringMassDamper, extForceTorque, SimulationBaseClass, macros
-
-
 def _segments(driver: Driver, dt: float, steps: int) -> list[tuple[int, np.ndarray]]:
     """(end step, input) of each run of steps with the same step-mean input (exact for a linear
     piece: Simpson's rule on the step's start, middle and end samples)."""
@@ -174,38 +165,11 @@ def run_basilisk(doc: dict[str, Any], driver: Driver, duration: float, dt: float
     """Fly the exported vehicle ``doc`` (:func:`basilisk_export`) in Basilisk from rest under
     ``driver`` (force and torque on the hub at B, body axes, held at each step's mean) for
     ``duration`` s with Basilisk's RK4 at step ``dt`` s."""
-    spacecraft, smd, ext, SimulationBaseClass, macros = _basilisk()
     steps = step_count(duration, dt)
-    sim = SimulationBaseClass.SimBaseClass()
-    sim.CreateNewProcess("slosh").addTask(sim.CreateNewTask("dynamics", macros.sec2nano(dt)))
-    vehicle = spacecraft.Spacecraft()
-    vehicle.ModelTag = doc["spacecraft"]["ModelTag"]
-    for key, value in doc["spacecraft"]["hub"].items():
-        setattr(vehicle.hub, key, value)
-    keep = []  # Basilisk objects must outlive the run
-    for entry in doc["linearSpringMassDamper"]:
-        particle = smd.LinearSpringMassDamper()
-        for key, value in entry.items():
-            setattr(particle, key, value)
-        vehicle.addStateEffector(particle)
-        keep.append(particle)
-    thrust, push = ext.ExtForceTorque(), ext.ExtForceTorque()
-    for key, value in doc["extForceTorque"].items():
-        setattr(thrust, key, value)
-    push.ModelTag = "driver"
-    for effector in (thrust, push):
-        vehicle.addDynamicEffector(effector)
-    sim.AddModelToTask("dynamics", vehicle)
-    for effector in (thrust, push):
-        sim.AddModelToTask("dynamics", effector)
-    recorder = vehicle.scStateOutMsg.recorder()
-    sim.AddModelToTask("dynamics", recorder)
-    sim.InitializeSimulation()
+    flight = build_flight(doc, dt)
     for end, u in _segments(driver, dt, steps):
-        push.extForce_B = [float(v) for v in u[:3]]
-        push.extTorquePntB_B = [float(v) for v in u[3:]]
-        sim.ConfigureStopTime(macros.sec2nano(end * dt))
-        sim.ExecuteSimulation()
+        flight.fly_until(end * dt, u[:3], u[3:])
+    recorder = flight.recorder
     return BasiliskRun(recorder.times() * 1e-9, np.array(recorder.sigma_BN), np.array(recorder.omega_BN_B),
                        np.array(recorder.r_BN_N), np.array(recorder.r_CN_N), np.array(recorder.v_BN_N),
                        np.array(recorder.v_CN_N))

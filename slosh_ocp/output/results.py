@@ -10,7 +10,7 @@ from __future__ import annotations
 import io
 import os
 import pathlib
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
@@ -137,6 +137,16 @@ def write_run(out_dir: str | pathlib.Path, command: str, traj: Trajectory, doc: 
     return doc
 
 
+def _drawn(plots: bool, draw: Callable[[Any], dict[str, Any]]) -> dict[str, Any]:
+    """The figures ``draw(slosh_ocp.output.plots)`` makes, or none without ``plots`` (matplotlib is
+    imported only when figures are drawn)."""
+    if not plots:
+        return {}
+    from . import plots as drawing
+
+    return draw(drawing)
+
+
 def _write_figures(out_dir: str | pathlib.Path, command: str, contents: dict[str, Any], inputs: Inputs) -> None:
     """Write ``contents`` (texts, documents and figures) into ``out_dir`` as one set; close the figures."""
     try:
@@ -157,46 +167,32 @@ def write_linear(out_dir: str | pathlib.Path, lin: LinearModel, doc: dict[str, A
     contents: dict[str, Any] = {"linear.json": doc, "modes.csv": modes_csv(doc["coupled_modes"])}
     if matrix_format != "json":
         contents[f"linear.{matrix_format}"] = {"npz": linear_npz, "mat": linear_mat}[matrix_format](lin)
-    if plots:
-        from .plots import eigenvalue_figure
-
-        contents["eigenvalues.png"] = eigenvalue_figure(np.linalg.eigvals(lin.A), lin.modes, title)
+    contents.update(_drawn(plots, lambda p: {
+        "eigenvalues.png": p.eigenvalue_figure(np.linalg.eigvals(lin.A), lin.modes, title)}))
     _write_figures(out_dir, "linearize", contents, inputs)
 
 
 def write_bode(out_dir: str | pathlib.Path, doc: dict[str, Any], title: str, inputs: Inputs = (),
                plots: bool = True) -> None:
     """bode.json (``doc``), bode.csv and bode.png (unless not ``plots``) into ``out_dir`` as one set."""
-    contents: dict[str, Any] = {"bode.json": doc, "bode.csv": bode_csv(doc)}
-    if plots:
-        from .plots import bode_figure
-
-        contents["bode.png"] = bode_figure(doc, title)
-    _write_figures(out_dir, "bode", contents, inputs)
+    _write_figures(out_dir, "bode", {"bode.json": doc, "bode.csv": bode_csv(doc),
+                                     **_drawn(plots, lambda p: {"bode.png": p.bode_figure(doc, title)})}, inputs)
 
 
 def write_margins(out_dir: str | pathlib.Path, report: Any, doc: dict[str, Any], title: str,
                   inputs: Inputs = (), plots: bool = True) -> None:
     """margins.json (``doc``), loop_bode.png and nichols.png (unless not ``plots``) into ``out_dir``
     as one set."""
-    contents: dict[str, Any] = {"margins.json": doc}
-    if plots:
-        from .plots import loop_bode_figure, nichols_figure
-
-        contents["loop_bode.png"] = loop_bode_figure(report, f"{title}: loop transfer")
-        contents["nichols.png"] = nichols_figure(report, f"{title}: Nichols chart")
-    _write_figures(out_dir, "margins", contents, inputs)
+    figures = _drawn(plots, lambda p: {"loop_bode.png": p.loop_bode_figure(report, f"{title}: loop transfer"),
+                                       "nichols.png": p.nichols_figure(report, f"{title}: Nichols chart")})
+    _write_figures(out_dir, "margins", {"margins.json": doc, **figures}, inputs)
 
 
 def write_sweep(out_dir: str | pathlib.Path, doc: dict[str, Any], title: str, inputs: Inputs = (),
                 plots: bool = True) -> None:
     """sweep.json (``doc``), sweep.csv and sweep.png (unless not ``plots``) into ``out_dir``, all or none."""
-    contents: dict[str, Any] = {"sweep.json": doc, "sweep.csv": sweep_csv(doc)}
-    if plots:
-        from .plots import sweep_figure
-
-        contents["sweep.png"] = sweep_figure(doc, title)
-    _write_figures(out_dir, "linearize", contents, inputs)
+    _write_figures(out_dir, "linearize", {"sweep.json": doc, "sweep.csv": sweep_csv(doc),
+                                          **_drawn(plots, lambda p: {"sweep.png": p.sweep_figure(doc, title)})}, inputs)
 
 
 def burn_csv(run) -> str:
@@ -213,9 +209,5 @@ def burn_csv(run) -> str:
 def write_burn(out_dir: str | pathlib.Path, run, doc: dict[str, Any], title: str,
                warnings: Sequence[str] = (), inputs: Inputs = (), plots: bool = True) -> dict[str, Any]:
     """A draining run: the simulation's files plus burn.csv and burn.png (unless not ``plots``), all or none."""
-    extra: dict[str, Any] = {"burn.csv": burn_csv(run)}
-    if plots:
-        from .plots import burn_figure
-
-        extra["burn.png"] = burn_figure(run, title)
+    extra = {"burn.csv": burn_csv(run), **_drawn(plots, lambda p: {"burn.png": p.burn_figure(run, title)})}
     return write_run(out_dir, "simulate", run.trajectory, doc, title, extra, warnings, inputs, plots=plots)
