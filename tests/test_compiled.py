@@ -176,3 +176,18 @@ def test_the_command_line_names_a_bad_engine(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip() == "slosh-ocp: error: --engine = 'gpu': must be one of compiled, vm"
     assert not (tmp_path / "out").exists()
+
+
+def test_a_python_controller_runs_the_loop_in_the_virtual_machine(cache, h06, capsys):
+    """A Python law cannot become C: the loop runs in the virtual machine after one notice, with
+    the same trajectory as asked for there."""
+    driver = step(10.0, 2.0, "x")
+
+    def law(t, y):
+        return np.array([0.0, 0.0, 0.0, 0.0, -50.0 * y[10], 0.0])  # N m: damp the pitch rate
+
+    c = simulate(h06, driver, 3.0, 0.01, controller=law, engine="compiled")
+    assert c.engine == "vm"
+    assert "slosh-ocp: notice: the controller 'custom' is Python code, which cannot be compiled" in capsys.readouterr().err
+    vm = simulate(h06, driver, 3.0, 0.01, controller=law, engine="vm")
+    assert np.array_equal(c.x, vm.x) and np.abs(vm.u[:, 4]).max() > 0

@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..model.spacecraft import Spacecraft
 from ..physics.body import mrp_shadow
-from .compiled import check_engine, default_engine
+from .compiled import check_engine, default_engine, notice
 from .control import Controller, python_errors
 from .drivers import Driver
 from .simulate import INTEGRATORS, Trajectory, _check_state, _propagator, step_count, trajectory_outputs
@@ -97,6 +97,10 @@ def _commands(ctrl: Controller, t: np.ndarray, x: np.ndarray, xc: np.ndarray) ->
 def _stepper(sc: Spacecraft, ctrl: Controller, engine: str, per_sample: int | None) -> Repeated:
     """The :class:`Repeated` of the continuous loop's RK4 step (``per_sample`` None) or of one
     sample period of ``per_sample`` steps, in ``engine``."""
+    if engine == "compiled" and ctrl.callback is not None:
+        notice(f"the controller {ctrl.name!r} is Python code, which cannot be compiled: the loop runs in the CasADi "
+               "virtual machine")
+        engine = "vm"
     if per_sample is None:
         return Repeated(closed_loop_step(sc, ctrl), engine)
     return Repeated(sampled_step(sc, ctrl, per_sample), engine, inner=per_sample)

@@ -123,8 +123,9 @@ def compiled(f: ca.Function, engine: str = "compiled") -> tuple[ca.Function, str
         return f, "vm"
     try:
         key = cache_key(f, cc)
-    except RuntimeError:  # a Python callback inside cannot be serialized or generated
-        notice(f"{f.name()} calls Python code and cannot be compiled: it runs in the CasADi virtual machine")
+    except RuntimeError as exc:  # a Function that cannot be serialized
+        notice(f"{f.name()} cannot be compiled ({str(exc).strip().splitlines()[-1]}): it runs in the CasADi virtual "
+               "machine")
         return f, "vm"
     with _lock:
         if key in _loaded:
@@ -134,7 +135,11 @@ def compiled(f: ca.Function, engine: str = "compiled") -> tuple[ca.Function, str
         try:
             if not library.is_file():
                 _build(f, cc, library)
-            loaded = ca.external(f.name(), str(library))
+            try:
+                loaded = ca.external(f.name(), str(library))
+            except RuntimeError:  # a library that does not load (another machine's?): built again, once
+                _build(f, cc, library)
+                loaded = ca.external(f.name(), str(library))
         except (OSError, RuntimeError) as exc:
             reason = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
         if loaded is None:
