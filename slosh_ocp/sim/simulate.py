@@ -2,7 +2,9 @@
 
 The RK4 step is a CasADi Function ``slosh_rk4(x, u0, um, u1, p, dt) -> x_next`` (inputs sampled at
 the start, middle and end of the step), so it can be generated as C or used in an optimiser. Long
-runs iterate it with ``mapaccum``: one call for the whole run, no Python loop per step. The driver
+runs iterate it with ``mapaccum`` (:mod:`slosh_ocp.sim.stepping`), no Python call per step,
+compiled to C once per model by default (:mod:`slosh_ocp.sim.compiled`) or in CasADi's virtual
+machine (``engine="vm"``), with the same numbers. The driver
 is sampled from the right at the start of each step and from the left at its end, so a jump on a
 grid point is integrated without smearing.
 
@@ -36,7 +38,7 @@ from .drivers import Driver
 from .inertial import inertial_translation
 from .stepping import Repeated
 
-#: RK4 steps per mapaccum call (longer runs are chained; CasADi builds 10^4-step maps slowly).
+#: RK4 steps between two checks of a run's states (a longer run is advanced piece by piece).
 CHUNK = 5000
 #: Integrators :func:`simulate` offers.
 INTEGRATORS = ("rk4", "cvodes")
