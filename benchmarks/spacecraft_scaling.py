@@ -73,7 +73,7 @@ def ring_data(tanks: int) -> dict:
             }
         )
     return {
-        "spacecraft": {"name": f"ring-{tanks}", "mass": 800.0, "inertia": [1500.0, 1500.0, 1500.0]},
+        "spacecraft": {"name": f"ring_{tanks}", "mass": 800.0, "inertia": [1500.0, 1500.0, 1500.0]},
         "environment": {"g": G},
         "model": {"modes": MODES},
         "liquids": {"propellant": {"density": RHO, "surface_tension": SIGMA}},

@@ -55,6 +55,7 @@ class _TankSymbols:
     moment: ca.SX  # dS = L_V c: mass moment of the displaced liquid about the tank origin (kg m)
     moment_rate: ca.SX  # d(dS)/dt
     velocity: ca.SX  # V = v + omega x r, tank origin (m/s)
+    transport: ca.SX  # L_V^T (V x omega): the drive of the tank's inertial acceleration
 
 
 def _moment_matrix(r, moment) -> ca.SX:
@@ -283,35 +284,19 @@ class Spacecraft:
         The body acceleration solves ``mass w_dot = rhs`` (6x6); with ``w_dot`` given (a symbol)
         it is not solved, and xdot is returned as the linear function of it (for generated code).
         """
-        N = self.modes
         at = self.point(p)
         sigma, v, omega = x[6:9], x[3:6], x[9:12]
         w = ca.vertcat(v, omega)
-        tanks = []
-        for i, terms in enumerate(at.tanks):
-            sl = self.tank_slice(i)
-            a, c = _split(x[sl.start:sl.stop], N)
-            rate = terms.rate_map @ a
-            L_V = terms.momentum_map
-            tanks.append(_TankSymbols(a, c, rate, L_V @ c, L_V @ rate, v + ca.cross(omega, terms.position)))
-
-        schur = _dm(self.liquid_schur) if self.mission is None else sum(t.schur for t in at.tanks)
-        frozen = _dm(self.liquid_frozen) if self.mission is None else sum(t.frozen for t in at.tanks)
-        mass = body_inertia(p) + schur
-        momentum = (body_inertia(p) + frozen) @ w
-        displaced = ca.SX.zeros(3)
+        tanks = [self._tank_symbols(terms, x[self.tank_slice(i)], v, omega) for i, terms in enumerate(at.tanks)]
+        mass, momentum = self._body_share(p, at, w)
         rhs = u
-        transports = []
+        displaced = ca.SX.zeros(3)
         for terms, t in zip(at.tanks, tanks):
-            delta = _moment_matrix(terms.position, t.moment)
-            mass += delta
-            momentum += terms.coupling @ t.rate + delta @ w
+            share = self._tank_share(terms, t, w)
+            mass += share["mass"]
+            momentum += share["momentum"]
+            rhs += share["rhs"]
             displaced += t.moment
-            # The slosh is driven by the tank's inertial acceleration dV/dt + omega x V.
-            transport = terms.momentum_map.T @ ca.cross(t.velocity, omega)
-            transports.append(transport)
-            rhs += terms.body_stiffness @ t.c + terms.body_damping @ t.rate  # C M^-1 (K c + D dc/dt)
-            rhs -= _moment_matrix(terms.position, t.moment_rate) @ w + terms.reduced @ transport
         # The thrust and the reference flight's field g e_z on the body: for a fixed line through the
         # static mass centre, the follower moment g (dS x e_z) of the displaced liquid (derivation §11).
         thrust_force, thrust_moment = self._thrust_load(at, displaced)
@@ -320,19 +305,13 @@ class Spacecraft:
             w_dot = ca.solve(mass, rhs)
 
         slosh_dot, accel = [], []
-        for terms, t, transport in zip(at.tanks, tanks, transports):
-            a_dot = (
-                terms.slosh_scale @ (transport - terms.coupling.T @ w_dot)
-                - terms.slosh_stiffness @ t.c
-                - terms.slosh_damping @ t.rate
-            )
-            slosh_dot.append(_merge(a_dot, t.rate, N))
+        for terms, t in zip(at.tanks, tanks):
+            a_dot = self._slosh_rate(terms, t, w_dot)
+            slosh_dot.append(_merge(a_dot, t.rate, self.modes))
             accel.append(terms.rate_map @ a_dot)
-
         dcm = mrp_to_dcm(sigma)
-        x_dot = ca.vertcat(dcm.T @ v, w_dot[:3], mrp_rate(sigma, omega), w_dot[3:], *slosh_dot)
         return {
-            "x_dot": x_dot,
+            "x_dot": ca.vertcat(self._body_rate(x, w_dot), *slosh_dot),
             "mass": mass,
             "rhs": rhs,
             "w_dot": w_dot,
@@ -342,6 +321,46 @@ class Spacecraft:
             "dcm": dcm,
             "point": at,
         }
+
+    # The pieces of the state equation, one tank or the body at a time: the expressions above sum
+    # them, and model/arrowhead.py differentiates each alone (derivation §10, the arrowhead Jacobian).
+
+    def _tank_symbols(self, terms: TankTerms, z: ca.SX, v: ca.SX, omega: ca.SX) -> _TankSymbols:
+        """The slosh quantities of one tank from its 6N states ``z`` and the body velocities."""
+        a, c = _split(z, self.modes)
+        rate = terms.rate_map @ a
+        L_V = terms.momentum_map
+        velocity = v + ca.cross(omega, terms.position)
+        return _TankSymbols(a, c, rate, L_V @ c, L_V @ rate, velocity, L_V.T @ ca.cross(velocity, omega))
+
+    def _body_share(self, p: ca.SX, at: MissionPoint, w: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """The main body's and the fixed liquid's part of the 6x6 mass and of the momentum
+        ``[P; H]`` (independent of the slosh states)."""
+        schur = _dm(self.liquid_schur) if self.mission is None else sum(t.schur for t in at.tanks)
+        frozen = _dm(self.liquid_frozen) if self.mission is None else sum(t.frozen for t in at.tanks)
+        return body_inertia(p) + schur, (body_inertia(p) + frozen) @ w
+
+    @staticmethod
+    def _tank_share(terms: TankTerms, t: _TankSymbols, w: ca.SX) -> dict:
+        """One tank's slosh-dependent part of the 6x6 mass, of the momentum ``[P; H]`` and of the
+        body equation's right side (``C M^-1 (K c + D dc/dt)``, the displaced mass moving with the
+        body, the inertial acceleration's drive)."""
+        delta = _moment_matrix(terms.position, t.moment)
+        rhs = terms.body_stiffness @ t.c + terms.body_damping @ t.rate
+        rhs -= _moment_matrix(terms.position, t.moment_rate) @ w + terms.reduced @ t.transport
+        return {"mass": delta, "momentum": terms.coupling @ t.rate + delta @ w, "rhs": rhs}
+
+    @staticmethod
+    def _slosh_rate(terms: TankTerms, t: _TankSymbols, w_dot: ca.SX) -> ca.SX:
+        """da/dt of one tank: driven by the tank's inertial acceleration dV/dt + omega x V."""
+        return (terms.slosh_scale @ (t.transport - terms.coupling.T @ w_dot)
+                - terms.slosh_stiffness @ t.c - terms.slosh_damping @ t.rate)
+
+    @staticmethod
+    def _body_rate(x: ca.SX, w_dot: ca.SX) -> ca.SX:
+        """The 12 body rows of xdot: inertial displacement, velocity, MRP, angular velocity."""
+        sigma, v, omega = x[6:9], x[3:6], x[9:12]
+        return ca.vertcat(mrp_to_dcm(sigma).T @ v, w_dot[:3], mrp_rate(sigma, omega), w_dot[3:])
 
     def _thrust_load(self, at: MissionPoint, displaced):
         """The thrust's load on the body at the mission point ``at`` (the file's for a fixed model)."""
@@ -402,13 +421,17 @@ class Spacecraft:
                            ["x", "u", "w_dot", "p"], ["xdot", "residual"])
 
     @cached_property
+    def arrowhead(self):
+        """The block Jacobians of the tanks and the body (:class:`slosh_ocp.model.arrowhead.Arrowhead`)."""
+        from .arrowhead import Arrowhead
+
+        return Arrowhead(self)
+
+    @cached_property
     def jacobians(self) -> ca.Function:
-        """``slosh_jac(x, u, p) -> (A, B)``: exact Jacobians of xdot (CasADi, not finite differences)."""
-        s = self._symbols
-        x, u, p, f = s["x"], s["u"], s["p"], s["x_dot"]
-        return ca.Function(
-            "slosh_jac", [x, u, p], [ca.jacobian(f, x), ca.jacobian(f, u)], ["x", "u", "p"], ["A", "B"]
-        )
+        """``slosh_jac(x, u, p) -> (A, B)``: exact Jacobians of xdot (CasADi, not finite
+        differences), assembled from the per-tank and body blocks (:mod:`slosh_ocp.model.arrowhead`)."""
+        return self.arrowhead.function("slosh_jac", outputs=False)
 
     @property
     def linear_output_names(self) -> list[str]:
@@ -418,16 +441,8 @@ class Spacecraft:
     @cached_property
     def linearization(self) -> ca.Function:
         """``slosh_linear(x, u, p) -> (A, B, C, D)``: exact Jacobians of xdot and of the linear
-        outputs (:attr:`linear_output_names`) with respect to x and u."""
-        s = self._symbols
-        x, u, p = s["x"], s["u"], s["p"]
-        y = ca.vertcat(self.outputs(x, u, p), x[3:6], x[9:12])
-        f = s["x_dot"]
-        return ca.Function(
-            "slosh_linear", [x, u, p],
-            [ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(y, x), ca.jacobian(y, u)],
-            ["x", "u", "p"], ["A", "B", "C", "D"],
-        )
+        outputs (:attr:`linear_output_names`) with respect to x and u, from the same blocks."""
+        return self.arrowhead.function("slosh_linear", outputs=True)
 
     @cached_property
     def outputs(self) -> ca.Function:

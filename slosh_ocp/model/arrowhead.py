@@ -1,0 +1,183 @@
+"""Exact Jacobians of the coupled spacecraft assembled from its arrowhead (docs/derivation.md §10).
+
+The body acceleration ``w_dot`` solves ``R(x, u, w_dot) = mass(x) w_dot - rhs(x, u) = 0``, and
+every other row of ``xdot`` is an explicit function ``e(x, w_dot)``. ``R`` is a sum of the main
+body's part and one part per tank, each depending on the body states and on that tank's 6N states
+only (the thrust's load through the displaced mass moment ``D = sum_i dS_i``). By the implicit
+function theorem
+
+    dw_dot/d(x, u) = -S^-1 dR/d(x, u),   S = dR/dw_dot = mass,
+    A = de/dx + de/dw_dot dw_dot/dx,      B = de/du + de/dw_dot dw_dot/du,
+
+so each tank's small block Jacobian (its rows against the body states, its own states and
+``w_dot``) and the body's are differentiated alone, and the whole is assembled with one 6x6 solve
+and a rank-6 product: the symbolic work grows linearly with the number of tanks, where one
+Jacobian of the whole state equation (the 6x6 solve of a matrix depending on every state) grew
+like I^1.9. The result is the same derivative, exact to round-off.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import casadi as ca
+import numpy as np
+
+from ..physics.body import euler_321, gyroscopic, mrp_to_dcm
+from .parametric import TankLayout, assembled_terms, tank_data
+from .spacecraft import _merge
+
+if TYPE_CHECKING:
+    from .spacecraft import Spacecraft
+
+#: Body states: displacement, velocity, MRP, angular velocity.
+BODY = 12
+#: Outputs of one tank: wall waves along x and y, force (3), moment about o (3).
+TANK_OUTPUTS = 8
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Row ranges of a block Jacobian: explicit rows ``x``, residual ``r``, outputs ``y`` (and, for
+    a tank, its displaced mass moment ``s``)."""
+
+    x: slice
+    r: slice
+    y: slice
+    s: slice | None = None
+
+
+class Arrowhead:
+    """The block Functions of one spacecraft and their assembly into A, B (and C, D)."""
+
+    def __init__(self, sc: Spacecraft) -> None:
+        self.sc = sc
+        N6 = 6 * sc.modes
+        self.tank_rows = Rows(slice(0, N6), slice(N6, N6 + 6), slice(N6 + 9, N6 + 9 + TANK_OUTPUTS),
+                              slice(N6 + 6, N6 + 9))
+        self.body_rows = Rows(slice(0, BODY), slice(BODY, BODY + 6), slice(BODY + 6, BODY + 15))
+
+    @cached_property
+    def tank_classes(self) -> list[int]:
+        """Per tank, the index of its block Function in :attr:`tank_functions`: tanks of one radius
+        and liquid density share one (their modal data and position are its inputs)."""
+        keys = [(t.model.radius_m, t.model.density_kg_m3) for t in self.sc.tanks]
+        distinct = list(dict.fromkeys(keys))
+        return [distinct.index(k) for k in keys]
+
+    @cached_property
+    def tank_functions(self) -> list[ca.Function]:
+        """``slosh_jac_tank<k>(xb, z, w_dot, data, r, g) -> (J, dS)`` per tank class: J the
+        Jacobian of ``[xdot of z; the tank's part of R; dS; its outputs]`` with respect to
+        ``[xb, z, w_dot]`` (``xb`` the 12 body states, ``z`` the tank's 6N states), ``dS`` (kg m)
+        its displaced mass moment; ``data`` the tank's modal data
+        (:class:`slosh_ocp.model.parametric.TankLayout`), ``r`` (m) its surface centre in body
+        axes, ``g`` (m/s^2) the apparent acceleration."""
+        sc, N = self.sc, self.sc.modes
+        out = []
+        for k in range(max(self.tank_classes) + 1):
+            model = sc.tanks[self.tank_classes.index(k)].model
+            xb, z, w_dot = ca.SX.sym("xb", BODY), ca.SX.sym("z", 6 * N), ca.SX.sym("w_dot", 6)
+            data, r, g = ca.SX.sym("data", TankLayout(N).size), ca.SX.sym("r", 3), ca.SX.sym("g")
+            terms = assembled_terms(data, r, model.radius_m, model.density_kg_m3, N)
+            v, omega = xb[3:6], xb[9:12]
+            t = sc._tank_symbols(terms, z, v, omega)
+            share = sc._tank_share(terms, t, ca.vertcat(v, omega))
+            momentum = share["momentum"]
+            residual = share["mass"] @ w_dot - share["rhs"] + gyroscopic(v, omega, momentum[:3], momentum[3:])
+            a_dot = sc._slosh_rate(terms, t, w_dot)
+            force, moment = sc._tank_loads(terms, t, terms.rate_map @ a_dot, omega, w_dot, g)
+            rows = ca.vertcat(_merge(a_dot, t.rate, N), residual, t.moment,
+                              terms.wall_x.T @ t.c, terms.wall_y.T @ t.c, force, moment)
+            J = ca.densify(ca.jacobian(rows, ca.vertcat(xb, z, w_dot)))
+            out.append(ca.Function(f"slosh_jac_tank{k}", [xb, z, w_dot, data, r, g], [J, t.moment],
+                                   ["xb", "z", "w_dot", "data", "r", "g"], ["J", "dS"]))
+        return out
+
+    @cached_property
+    def tank_inputs(self) -> ca.Function:
+        """``slosh_tank_inputs(p) -> (data, r, g)``: every tank's modal data (one column per tank),
+        surface centre (m, body axes) and the apparent acceleration (m/s^2) at ``p``: constants
+        for a fixed model, the Chebyshev series of :mod:`slosh_ocp.model.parametric` otherwise."""
+        sc = self.sc
+        p = ca.SX.sym("p", sc.np)
+        if sc.mission is None:
+            data = ca.DM(np.column_stack([tank_data(t) for t in sc.tanks]))
+            r = ca.DM(np.column_stack([t.position_m for t in sc.tanks]))
+            g = ca.DM(sc.g_m_s2)
+        else:
+            at = sc.point(p)
+            fills = sc.mission.fills(p)
+            data = ca.horzcat(*[s.symbolic(h, at.g) for s, h in zip(sc.mission.series, fills)])
+            r, g = ca.horzcat(*[t.position for t in at.tanks]), at.g
+        return ca.Function("slosh_tank_inputs", [p], [data, r, g], ["p"], ["data", "r", "g"])
+
+    @cached_property
+    def body_function(self) -> ca.Function:
+        """``slosh_jac_body(xb, u, w_dot, D, p) -> J``: the Jacobian of ``[xdot of xb; the body's
+        part of R; attitude angles, v, omega]`` with respect to ``[xb, u, w_dot, D]`` (``D`` the
+        displaced mass moment of all the liquid, on which the thrust's load depends)."""
+        sc = self.sc
+        xb, u, w_dot = ca.SX.sym("xb", BODY), ca.SX.sym("u", 6), ca.SX.sym("w_dot", 6)
+        D, p = ca.SX.sym("D", 3), ca.SX.sym("p", sc.np)
+        at = sc.point(p)
+        v, omega = xb[3:6], xb[9:12]
+        mass, momentum = sc._body_share(p, at, ca.vertcat(v, omega))
+        force, moment = sc._thrust_load(at, D)
+        residual = (mass @ w_dot - u - ca.vertcat(force, moment)
+                    + gyroscopic(v, omega, momentum[:3], momentum[3:]))
+        rows = ca.vertcat(sc._body_rate(xb, w_dot), residual, euler_321(mrp_to_dcm(xb[6:9])), v, omega)
+        J = ca.densify(ca.jacobian(rows, ca.vertcat(xb, u, w_dot, D)))
+        return ca.Function("slosh_jac_body", [xb, u, w_dot, D, p], [J], ["xb", "u", "w_dot", "D", "p"], ["J"])
+
+    def function(self, name: str, outputs: bool) -> ca.Function:
+        """``name(x, u, p) -> (A, B)`` or, with ``outputs``, ``(A, B, C, D)`` (dense)."""
+        sc = self.sc
+        x, u, p = ca.MX.sym("x", sc.nx), ca.MX.sym("u", 6), ca.MX.sym("p", sc.np)
+        blocks = self.assemble(x, u, p, self.evaluate(x, u, p))
+        labels = ["A", "B", "C", "D"] if outputs else ["A", "B"]
+        return ca.Function(name, [x, u, p], [ca.densify(b) for b in blocks[:len(labels)]], ["x", "u", "p"], labels)
+
+    def evaluate(self, x, u, p) -> tuple[list, ca.MX]:
+        """The block Jacobians at ``(x, u, p)`` (MX): the tanks' ``(J, dS)`` and the body's ``J``;
+        ``w_dot`` from the dynamics there."""
+        sc = self.sc
+        x_dot = sc.dynamics(x, u, p)
+        w_dot = ca.vertcat(x_dot[3:6], x_dot[9:12])
+        xb = x[:BODY]
+        data, r, g = self.tank_inputs(p)
+        tanks = [self.tank_functions[k](xb, x[sc.tank_slice(i)], w_dot, data[:, i], r[:, i], g)
+                 for i, k in enumerate(self.tank_classes)]
+        D = sum((dS for _, dS in tanks), ca.MX.zeros(3))
+        return [J for J, _ in tanks], self.body_function(xb, u, w_dot, D, p)
+
+    def assemble(self, x, u, p, blocks) -> tuple:
+        """A, B, C, D from the block Jacobians (derivation §10, the arrowhead Jacobian)."""
+        tank_J, body_J = blocks
+        N6, tr, br = 6 * self.sc.modes, self.tank_rows, self.body_rows
+        xb, z, wd = slice(0, BODY), slice(BODY, BODY + N6), slice(BODY + N6, BODY + N6 + 6)
+        bx, bu, bw, bD = slice(0, BODY), slice(BODY, BODY + 6), slice(BODY + 6, BODY + 12), slice(BODY + 12, BODY + 15)
+        R_D = body_J[br.r, bD]  # the thrust's load per unit displaced moment
+        S = body_J[br.r, bw] + sum(J[tr.r, wd] for J in tank_J)
+        R_body = body_J[br.r, bx] + sum(J[tr.r, xb] + R_D @ J[tr.s, xb] for J in tank_J)
+        R_x = ca.horzcat(R_body, *[J[tr.r, z] + R_D @ J[tr.s, z] for J in tank_J])
+        W = -ca.solve(S, ca.horzcat(R_x, body_J[br.r, bu]))
+        W_x, W_u = W[:, :self.sc.nx], W[:, self.sc.nx:]
+
+        def rows(body: slice, tank: slice, tail: slice | None = None) -> tuple:
+            """The explicit x- and u-derivatives and the w_dot column of the rows ``body`` of the
+            body block, ``tank`` of every tank block, then ``tail`` of the body block."""
+            head = [body] + ([] if tail is None else [tail])
+            ex_body = [ca.horzcat(body_J[r, bx], ca.MX.zeros(r.stop - r.start, self.sc.nx - BODY)) for r in head]
+            ex_tank = ca.horzcat(ca.vertcat(*[J[tank, xb] for J in tank_J]), ca.diagcat(*[J[tank, z] for J in tank_J]))
+            e_x = ca.vertcat(ex_body[0], ex_tank, *ex_body[1:])
+            zeros = ca.MX.zeros(len(tank_J) * (tank.stop - tank.start), 6)
+            e_u = ca.vertcat(body_J[body, bu], zeros, *[body_J[r, bu] for r in head[1:]])
+            e_w = ca.vertcat(body_J[body, bw], *[J[tank, wd] for J in tank_J], *[body_J[r, bw] for r in head[1:]])
+            return e_x + e_w @ W_x, e_u + e_w @ W_u
+
+        A, B = rows(br.x, tr.x)
+        y = br.y
+        C, D = rows(slice(y.start, y.start + 3), tr.y, slice(y.start + 3, y.stop))
+        return A, B, C, D
