@@ -127,6 +127,8 @@ def _parser() -> argparse.ArgumentParser:
     modes = command("modes", "tank-fixed natural frequencies and slosh masses", point)
     modes.add_argument("config", help="spacecraft TOML file")
     modes.add_argument("--json", action="store_true", help="print a JSON document instead of a table")
+    modes.add_argument("--tank-fixed", action="store_true",
+                       help="only the tank-fixed table (the coupled modes need the whole vehicle linearised)")
     lin = command("linearize", "exact linear model (A, B, C, D) and the coupled modal table", point)
     lin.add_argument("config", help="spacecraft TOML file")
     lin.add_argument("--json", action="store_true", help="print the JSON document (names, A, B, C, D, modes)")
@@ -614,13 +616,18 @@ def _run_models(args: argparse.Namespace) -> int:
 
 
 def _run_modes(args: argparse.Namespace) -> int:
-    from .analysis.linear import linearize
     from .output.documents import modes_document
     from .output.tables import format_mode_table, format_modes_table
 
     sc = _spacecraft(args.config)
     p = _parameters(sc, args)
-    doc = _document(args, sc, modes_document(sc if p is None else sc.snapshot(p), linearize(sc, p=p)))
+    tanks = sc if p is None else sc.snapshot(p)
+    if args.tank_fixed:
+        doc = _document(args, sc, modes_document(tanks))
+        return _report(args, doc, format_modes_table(doc))
+    from .analysis.linear import linearize
+
+    doc = _document(args, sc, modes_document(tanks, linearize(sc, p=p)))
     return _report(args, doc, format_modes_table(doc) + "\ncoupled spacecraft (free-floating, linearised at rest):\n"
                    + format_mode_table(doc["coupled_modes"]))
 

@@ -13,7 +13,7 @@ import control
 import numpy as np
 
 from ..errors import AnalysisError
-from ..model.attribution import FAMILY_BLOCKS, attribute
+from ..model.attribution import FAMILY_BLOCKS, attribute_all
 from ..model.names import c_identifier
 from ..model.spacecraft import Spacecraft
 
@@ -106,8 +106,8 @@ def modal_analysis(
     zero = np.abs(lam) < rigid_tol * scale
     modes = []
     gyroscopic = 0
-    for k in np.flatnonzero(~zero & (lam.imag > 0)):
-        where = attribute(sc, vecs[:, k], p)
+    oscillating = np.flatnonzero(~zero & (lam.imag > 0))
+    for k, where in zip(oscillating, attribute_all(sc, vecs[:, oscillating], p)):
         if where is None:  # (almost) no slosh: body nutation
             gyroscopic += 1
             continue

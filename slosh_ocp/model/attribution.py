@@ -37,37 +37,45 @@ class Attribution:
         return f'tank "{sc.tanks[self.tank].model.name}", {family}, n = {self.n + 1}'
 
 
-def _block_energies(sc: Spacecraft, vec: np.ndarray) -> list[tuple[float, int, int]]:
-    """(energy, tank index, block index) of a (complex) state vector's slosh part, per tank family block."""
+def _block_energies(sc: Spacecraft, vecs: np.ndarray) -> np.ndarray:
+    """(3 I, modes) slosh energy of each (complex) state vector, column by column, in each tank
+    family block (rows in tank order, then :data:`FAMILY_BLOCKS` order)."""
     N = sc.modes
-    out = []
-    for i, blocks in enumerate(sc.tanks):
-        z = vec[sc.tank_slice(i)]
-        kinetic, potential = blocks.kinetic_energy_matrix, blocks.potential_energy_matrix
-        for b in range(3):
-            a, c = z[2 * b * N:(2 * b + 1) * N], z[(2 * b + 1) * N:(2 * b + 2) * N]
-            sl = slice(b * N, (b + 1) * N)
-            energy = 0.5 * np.real(np.conj(a) @ kinetic[sl, sl] @ a + np.conj(c) @ potential[sl, sl] @ c)
-            out.append((float(energy), i, b))
-    return out
+    per_state = 0.5 * np.real(np.conj(vecs) * (sc.slosh_energy_matrix @ vecs))
+    rows = per_state[12:].reshape(len(sc.tanks), 3, 2 * N, -1)  # tank, family block, [a c], mode
+    return rows.sum(axis=2).reshape(3 * len(sc.tanks), -1)
 
 
-def _body_energy(sc: Spacecraft, vec: np.ndarray, p: np.ndarray) -> float:
-    """Kinetic energy of a state vector's body velocities with the liquid frozen."""
-    w = np.concatenate([vec[3:6], vec[9:12]])
+def _body_energies(sc: Spacecraft, vecs: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Kinetic energy of each state vector's body velocities with the liquid frozen."""
+    w = np.concatenate([vecs[3:6], vecs[9:12]])
     M = sc.liquid_frozen + np.array(body_inertia(p))
-    return float(0.5 * np.real(np.conj(w) @ M @ w))
+    return 0.5 * np.real(np.sum(np.conj(w) * (M @ w), axis=0))
+
+
+def attribute_all(sc: Spacecraft, vecs: np.ndarray, p: np.ndarray) -> list[Attribution | None]:
+    """Where each mode (a column of complex eigenvectors ``vecs``) lives; None for a rigid-body mode."""
+    vecs = np.asarray(vecs).reshape(sc.nx, -1)
+    energies = _block_energies(sc, vecs)
+    totals = energies.sum(axis=0)
+    totals[totals == 0.0] = 1.0
+    body = _body_energies(sc, vecs, p)
+    last = energies.shape[0] - 1  # the last of equal largest energies, as max() over (energy, tank, block)
+    N = sc.modes
+    out: list[Attribution | None] = []
+    for k in range(vecs.shape[1]):
+        if totals[k] < BODY_DOMINATED * body[k]:
+            out.append(None)
+            continue
+        best = last - int(np.argmax(energies[::-1, k]))
+        i, b = divmod(best, 3)
+        family = sc.tanks[i].model.lateral if b < 2 else sc.tanks[i].model.axisymmetric
+        c = vecs[sc.tank_slice(i), k][(2 * b + 1) * N:(2 * b + 2) * N]
+        participation = np.abs(family.shapes.T @ family.wave_mass @ c)
+        out.append(Attribution(i, b, int(np.argmax(participation)), float(energies[best, k] / totals[k])))
+    return out
 
 
 def attribute(sc: Spacecraft, vec: np.ndarray, p: np.ndarray) -> Attribution | None:
     """Where mode ``vec`` (a complex eigenvector) lives; None for a rigid-body mode."""
-    energies = _block_energies(sc, vec)
-    total = sum(e for e, *_ in energies) or 1.0
-    if total < BODY_DOMINATED * _body_energy(sc, vec, p):
-        return None
-    energy, i, b = max(energies)
-    family = sc.tanks[i].model.lateral if b < 2 else sc.tanks[i].model.axisymmetric
-    N = sc.modes
-    c = vec[sc.tank_slice(i)][(2 * b + 1) * N:(2 * b + 2) * N]
-    participation = np.abs(family.shapes.T @ family.wave_mass @ c)
-    return Attribution(i, b, int(np.argmax(participation)), energy / total)
+    return attribute_all(sc, np.asarray(vec)[:, None], p)[0]
