@@ -35,7 +35,8 @@ def two_tank(tmp_path_factory):
 def test_generated_files(small):
     _, gen = small
     m = gen.model
-    assert gen.files == sorted(["Makefile", "README.md", f"main_{m}.c", f"{m}_jac.c", f"{m}_jac.h",
+    jacobians = [f"{m}_jac{part}.{ext}" for part in ("", "_body", "_tank0", "_tank1") for ext in "ch"]
+    assert gen.files == sorted(["Makefile", "README.md", f"main_{m}.c", *jacobians,
                                 f"{m}_model.c", f"{m}_model.h", f"{m}_sizes.h"])
     sizes = (gen.out_dir / f"{m}_sizes.h").read_text()
     for name in gen.functions:
@@ -71,16 +72,25 @@ def test_generated_functions_match_casadi(small):
     """Every generated function but the Jacobians (compiled in the slow test) to 1e-12."""
     _, gen = small
     built = build_c(gen, jacobians=False)
-    assert built.library.exists() and set(built.loaded) == set(gen.functions) - {f"{gen.model}_jac"}
+    assert built.library.exists() and set(built.loaded) == set(gen.functions) - set(gen.jacobian_functions)
     assert check_round_trip(gen, built.loaded, samples=10) <= 1e-12
 
 
 @needs_cc
-@pytest.mark.slow
 def test_generated_jacobians_match_casadi(small):
-    _, gen = small
+    """The assembly and its blocks (two tank classes: two radii), each compiled in its own file."""
+    sc, gen = small
+    m = gen.model
+    assert set(gen.jacobian_functions) == {f"{m}_jac", f"{m}_jac_body", f"{m}_tank_inputs", f"{m}_jac_tank0",
+                                           f"{m}_jac_tank1"}
     built = build_c(gen)
+    assert set(built.loaded) == set(gen.functions) and built.peak_rss_mb > 0
     assert check_round_trip(gen, built.loaded, samples=5) <= 1e-12
+    # the compiled assembly is the library's Jacobian (not only its own CasADi twin)
+    rng = np.random.default_rng(2)
+    x, u, p = 1e-2 * rng.normal(size=sc.nx), rng.normal(size=6), sc.nominal_parameters
+    for compiled, ref in zip(built.loaded[f"{m}_jac"](x, u, p), sc.jacobians(x, u, p)):
+        assert np.abs(np.array(compiled) - np.array(ref)).max() <= 1e-12 * np.abs(np.array(ref)).max()
 
 
 def _make(folder) -> None:

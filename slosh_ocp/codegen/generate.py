@@ -2,7 +2,8 @@
 
 :func:`generate_c` writes, for a model prefix ``M`` (the spacecraft name as a C identifier),
 ``M_model.c/.h`` (dynamics, outputs, one RK4 step, the RK4 step with the MRP shadow switch, an
-n-step propagator), ``M_jac.c/.h`` (the Jacobians: large straight-line code, their own file),
+n-step propagator), ``M_jac.c/.h`` (the Jacobians, assembled from per-tank-class blocks in
+``M_jac_tank<k>.c`` and the body's in ``M_jac_body.c``, compiled in parallel: :mod:`.jacobians`),
 ``M_sizes.h`` (static work-array sizes as macros, so callers need no allocation), a standalone
 harness ``main_M.c`` that simulates the spacecraft and prints the ``slosh-ocp simulate`` time series
 as CSV, a ``Makefile`` and a ``README.md``. Every exported symbol starts with ``M_``, so two
@@ -41,13 +42,14 @@ from ..model.spacecraft import Spacecraft
 from ..output import files
 from ..sim.simulate import rk4_step, shadowed
 from .harness import harness_source, makefile_text, parameter_ranges, readme_text
+from .jacobians import generate, jacobian_files, renamed
 
 #: Strict flags of every build (the harness Makefile uses the same).
 CFLAGS = ("-O3", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
 #: Largest step count of the generated n-step propagator.
 MAX_STEPS = 100000
-#: Generated function kinds, by C-name suffix; ``jac`` goes to its own source file.
-KINDS = ("ode", "outputs", "rk4", "step", "propagate", "jac")
+#: Generated function kinds of the model source, by C-name suffix (the Jacobians: :mod:`.jacobians`).
+KINDS = ("ode", "outputs", "rk4", "step", "propagate")
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,7 @@ class Built:
     library: pathlib.Path
     loaded: dict[str, ca.Function]
     seconds: float
+    peak_rss_mb: float = 0.0  #: the largest resident memory of one compiler process, MB
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,10 @@ class Generated:
     #: (low, high) of the runtime parameters after m0 and J (fills, thrust), as declared.
     ranges: tuple[tuple[float, float], ...] = ()
     built: Built | None = None
+    #: Base names of the Jacobian sources (the assembly, the body block, one per tank class).
+    jacobian_sources: tuple[str, ...] = ()
+    #: C names of the Jacobian functions (in :attr:`functions`).
+    jacobian_functions: tuple[str, ...] = ()
 
     def random_parameters(self, rng: np.random.Generator) -> np.ndarray:
         """A random parameter vector: the body's within 10 % above nominal, the others uniform in their ranges."""
@@ -82,9 +89,9 @@ class Generated:
         return p
 
     @property
-    def sources(self) -> tuple[str, str]:
-        """Base names of the two C sources: the model's functions, and its Jacobians."""
-        return f"{self.model}_model", f"{self.model}_jac"
+    def sources(self) -> tuple[str, ...]:
+        """Base names of the C sources: the model's functions first, then its Jacobians'."""
+        return (f"{self.model}_model", *self.jacobian_sources)
 
 
 def model_identifier(sc: Spacecraft) -> str:
@@ -92,15 +99,9 @@ def model_identifier(sc: Spacecraft) -> str:
     return c_identifier(sc.config.name)
 
 
-def _renamed(f: ca.Function, name: str) -> ca.Function:
-    """The SX Function ``f`` under the C name ``name`` (its expression graph unchanged)."""
-    args = f.sx_in()
-    return ca.Function(name, args, f.call(args), f.name_in(), f.name_out())
-
-
 def functions(sc: Spacecraft, model: str, steps: int) -> dict[str, ca.Function]:
     """The generated Functions by C name ``{model}_{kind}``."""
-    ode = _renamed(sc.dynamics, f"{model}_ode")
+    ode = renamed(sc.dynamics, f"{model}_ode")
     rk4 = rk4_step(ode, f"{model}_rk4", ca.MX)  # calls the ODE four times: compact C
     step = shadowed(rk4, f"{model}_step")
     acc = step.mapaccum(steps)
@@ -112,11 +113,10 @@ def functions(sc: Spacecraft, model: str, steps: int) -> dict[str, ca.Function]:
                             ["x", "u0", "um", "u1", "p", "dt"], ["X"])
     return {
         f"{model}_ode": ode,
-        f"{model}_outputs": _renamed(sc.outputs, f"{model}_outputs"),
+        f"{model}_outputs": renamed(sc.outputs, f"{model}_outputs"),
         f"{model}_rk4": rk4,
         f"{model}_step": step,
         f"{model}_propagate": propagate,
-        f"{model}_jac": _renamed(sc.jacobians, f"{model}_jac"),
     }
 
 
@@ -159,16 +159,13 @@ def generate_c(sc: Spacecraft, out_dir: str | os.PathLike, steps: int = 100, bui
     funcs = functions(sc, model, steps)
     _, low, high = parameter_ranges(sc)
     ranges = tuple(zip(low, high))
-    jac = f"{model}_jac"
-    contents = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for source, names in ((f"{model}_model", [n for n in funcs if n != jac]), (jac, [jac])):
-            cg = ca.CodeGenerator(f"{source}.c", {"with_header": True, "prefix": f"{source}_"})
-            for name in names:
-                cg.add(funcs[name])
-            cg.generate(tmp + os.sep)
-            contents[f"{source}.c"] = strict_c(pathlib.Path(tmp, f"{source}.c").read_text())
-            contents[f"{source}.h"] = pathlib.Path(tmp, f"{source}.h").read_text()
+    c, h = generate(f"{model}_model", list(funcs.values()))
+    contents = {f"{model}_model.c": c, f"{model}_model.h": h}
+    jac_funcs, jac_texts = jacobian_files(sc, model, funcs[f"{model}_ode"])
+    contents.update(jac_texts)
+    contents = {name: strict_c(text) if name.endswith(".c") else text for name, text in contents.items()}
+    funcs.update(jac_funcs)
+    jac_sources = tuple(name[:-2] for name in jac_texts if name.endswith(".c"))
     contents.update({
         f"{model}_sizes.h": _sizes_header(funcs, sc, model, steps),
         f"main_{model}.c": harness_source(sc, model),
@@ -179,12 +176,14 @@ def generate_c(sc: Spacecraft, out_dir: str | os.PathLike, steps: int = 100, bui
     with files.result_folder(out, "codegen", inputs) as staging:
         for name, text in contents.items():
             files.write_text(staging / name, text)
-        staged = Generated(staging, model, funcs, sorted(contents), steps, sc.nominal_parameters, ranges)
+        staged = Generated(staging, model, funcs, sorted(contents), steps, sc.nominal_parameters, ranges, None,
+                           jac_sources, tuple(jac_funcs))
         built = build_c(staged) if build else None
         names = sorted(p.name for p in staging.iterdir())
     if built is not None:
-        built = Built(out / built.library.name, built.loaded, built.seconds)
-    return Generated(out, model, funcs, names, steps, sc.nominal_parameters, ranges, built)
+        built = Built(out / built.library.name, built.loaded, built.seconds, built.peak_rss_mb)
+    return Generated(out, model, funcs, names, steps, sc.nominal_parameters, ranges, built, jac_sources,
+                     tuple(jac_funcs))
 
 
 def compiler() -> str | None:
@@ -193,9 +192,9 @@ def compiler() -> str | None:
 
 
 def build_c(gen: Generated, jacobians: bool = True) -> Built:
-    """Compile the sources of ``gen.out_dir`` (in parallel) into ``lib<model>.so`` there; load each
-    function with ``casadi.external``. ``jacobians=False`` leaves out the Jacobians (large
-    straight-line code, the slow part to compile). The paths given to the compiler are absolute."""
+    """Compile the sources of ``gen.out_dir`` into ``lib<model>.so`` there, as many compiler
+    processes at a time as the machine has cores; load each function with ``casadi.external``.
+    ``jacobians=False`` leaves out the Jacobians. The paths given to the compiler are absolute."""
     cc = compiler()
     if cc is None:
         raise CodegenError("no C compiler found (set CC or install cc)")
@@ -203,24 +202,49 @@ def build_c(gen: Generated, jacobians: bool = True) -> Built:
     lib = out / f"lib{gen.model}.so"
     start = time.perf_counter()
     sources = gen.sources if jacobians else gen.sources[:1]
-    jobs = []
-    for source in sources:
-        cmd = [cc, *CFLAGS, "-fPIC", "-c", "-o", str(out / f"{source}.o"), str(out / f"{source}.c")]
-        jobs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
+    commands = [[cc, *CFLAGS, "-fPIC", "-c", "-o", str(out / f"{s}.o"), str(out / f"{s}.c")] for s in sources]
+    peak = compile_all(commands, os.cpu_count() or 1)
     link = [cc, "-shared", "-o", str(lib), *(str(out / f"{source}.o") for source in sources), "-lm"]
-    for cmd, proc in jobs:
-        _, err = proc.communicate()
-        if proc.returncode != 0:
-            raise CodegenError(f"{' '.join(cmd)} failed:\n{err.strip()}")
     proc = subprocess.run(link, capture_output=True, text=True)
     if proc.returncode != 0:
         raise CodegenError(f"{' '.join(link)} failed:\n{proc.stderr.strip()}")
     seconds = time.perf_counter() - start
     for source in sources:
         (out / f"{source}.o").unlink()
-    jac = f"{gen.model}_jac"
-    loaded = {name: ca.external(name, str(lib)) for name in gen.functions if jacobians or name != jac}
-    return Built(lib, loaded, seconds)
+    skip = () if jacobians else gen.jacobian_functions
+    loaded = {name: ca.external(name, str(lib)) for name in gen.functions if name not in skip}
+    return Built(lib, loaded, seconds, peak)
+
+
+def compile_all(commands: list[list[str]], jobs: int) -> float:
+    """Run the compiler ``commands``, at most ``jobs`` at a time; the largest peak resident memory
+    of one compiler process (MB, from ``wait4``). Raises :class:`CodegenError` on a failure."""
+    waiting, running, peak = list(commands), [], 0.0
+    try:
+        while waiting or running:
+            while waiting and len(running) < jobs:
+                cmd = waiting.pop(0)
+                err = tempfile.TemporaryFile("w+")
+                running.append((cmd, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err), err))
+            done = [(job, os.wait4(job[1].pid, os.WNOHANG)) for job in running]
+            done = [(job, status, usage) for job, (pid, status, usage) in done if pid != 0]
+            if not done:
+                time.sleep(0.01)
+            for job, status, usage in done:
+                running.remove(job)
+                cmd, proc, err = job
+                proc.returncode = os.waitstatus_to_exitcode(status)
+                peak = max(peak, usage.ru_maxrss / 1024.0)  # kB on Linux
+                err.seek(0)
+                if proc.returncode != 0:
+                    raise CodegenError(f"{' '.join(cmd)} failed:\n{err.read().strip()}")
+                err.close()
+    finally:
+        for _, proc, err in running:
+            proc.kill()
+            proc.wait()
+            err.close()
+    return peak
 
 
 def check_round_trip(gen: Generated, loaded: dict[str, ca.Function], samples: int = 10, seed: int = 0) -> float:
@@ -269,5 +293,6 @@ def codegen_document(sc: Spacecraft, gen: Generated) -> dict[str, Any]:
     }
     if built is not None:
         doc["build"] = {"library": str(built.library), "compiler": compiler(), "flags": list(CFLAGS),
-                        "seconds": built.seconds, "round_trip_max_rel": check_round_trip(gen, built.loaded)}
+                        "seconds": built.seconds, "peak_compiler_memory_mb": built.peak_rss_mb,
+                        "round_trip_max_rel": check_round_trip(gen, built.loaded)}
     return doc

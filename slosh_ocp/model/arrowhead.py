@@ -48,6 +48,17 @@ class Rows:
     s: slice | None = None
 
 
+@dataclass(frozen=True)
+class Blocks:
+    """The Functions the assembly calls: the dynamics (for ``w_dot``), the tanks' inputs, the
+    tank classes' and the body's block Jacobians."""
+
+    dynamics: ca.Function
+    tank_inputs: ca.Function
+    tanks: list[ca.Function]
+    body: ca.Function
+
+
 class Arrowhead:
     """The block Functions of one spacecraft and their assembly into A, B (and C, D)."""
 
@@ -131,28 +142,34 @@ class Arrowhead:
         J = ca.densify(ca.jacobian(rows, ca.vertcat(xb, u, w_dot, D)))
         return ca.Function("slosh_jac_body", [xb, u, w_dot, D, p], [J], ["xb", "u", "w_dot", "D", "p"], ["J"])
 
-    def function(self, name: str, outputs: bool) -> ca.Function:
-        """``name(x, u, p) -> (A, B)`` or, with ``outputs``, ``(A, B, C, D)`` (dense)."""
+    @property
+    def blocks(self) -> Blocks:
+        """The Functions :meth:`function` calls."""
+        return Blocks(self.sc.dynamics, self.tank_inputs, self.tank_functions, self.body_function)
+
+    def function(self, name: str, outputs: bool, blocks: Blocks | None = None) -> ca.Function:
+        """``name(x, u, p) -> (A, B)`` or, with ``outputs``, ``(A, B, C, D)`` (dense), calling
+        ``blocks`` (default :attr:`blocks`; generated code passes them under its own names)."""
         sc = self.sc
         x, u, p = ca.MX.sym("x", sc.nx), ca.MX.sym("u", 6), ca.MX.sym("p", sc.np)
-        blocks = self.assemble(x, u, p, self.evaluate(x, u, p))
+        parts = self.assemble(self.evaluate(x, u, p, blocks or self.blocks))
         labels = ["A", "B", "C", "D"] if outputs else ["A", "B"]
-        return ca.Function(name, [x, u, p], [ca.densify(b) for b in blocks[:len(labels)]], ["x", "u", "p"], labels)
+        return ca.Function(name, [x, u, p], [ca.densify(b) for b in parts[:len(labels)]], ["x", "u", "p"], labels)
 
-    def evaluate(self, x, u, p) -> tuple[list, ca.MX]:
-        """The block Jacobians at ``(x, u, p)`` (MX): the tanks' ``(J, dS)`` and the body's ``J``;
+    def evaluate(self, x, u, p, blocks: Blocks) -> tuple[list, ca.MX]:
+        """The block Jacobians at ``(x, u, p)`` (MX): the tanks' ``J`` and the body's ``J``;
         ``w_dot`` from the dynamics there."""
         sc = self.sc
-        x_dot = sc.dynamics(x, u, p)
+        x_dot = blocks.dynamics(x, u, p)
         w_dot = ca.vertcat(x_dot[3:6], x_dot[9:12])
         xb = x[:BODY]
-        data, r, g = self.tank_inputs(p)
-        tanks = [self.tank_functions[k](xb, x[sc.tank_slice(i)], w_dot, data[:, i], r[:, i], g)
+        data, r, g = blocks.tank_inputs(p)
+        tanks = [blocks.tanks[k](xb, x[sc.tank_slice(i)], w_dot, data[:, i], r[:, i], g)
                  for i, k in enumerate(self.tank_classes)]
         D = sum((dS for _, dS in tanks), ca.MX.zeros(3))
-        return [J for J, _ in tanks], self.body_function(xb, u, w_dot, D, p)
+        return [J for J, _ in tanks], blocks.body(xb, u, w_dot, D, p)
 
-    def assemble(self, x, u, p, blocks) -> tuple:
+    def assemble(self, blocks: tuple[list, ca.MX]) -> tuple:
         """A, B, C, D from the block Jacobians (derivation §10, the arrowhead Jacobian)."""
         tank_J, body_J = blocks
         N6, tr, br = 6 * self.sc.modes, self.tank_rows, self.body_rows
