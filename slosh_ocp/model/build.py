@@ -6,6 +6,7 @@ the spectral basis cannot map, a viscous correlation out of its range) is report
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from ..errors import ConfigError, ModelError
@@ -58,7 +59,20 @@ def tank_models(cfg: SpacecraftConfig, g_m_s2: float | None = None) -> list[Tank
     the apparent axial acceleration ``g_m_s2`` (m/s^2; default the file's,
     :func:`slosh_ocp.model.thrust.apparent_acceleration` resolves a thrust given in newtons)."""
     g = cfg.g_m_s2 if g_m_s2 is None else g_m_s2
-    return [tank_model(cfg, i, g) for i in range(len(cfg.tanks))]
+    built: dict[tuple, TankModel] = {}
+    models = []
+    for i, tank in enumerate(cfg.tanks):
+        key = modal_inputs(cfg, tank)
+        models.append(built[key].renamed(tank.name) if key in built else built.setdefault(key, tank_model(cfg, i, g)))
+    return models
+
+
+def modal_inputs(cfg: SpacecraftConfig, tank: TankConfig) -> tuple:
+    """What a tank's modal data and carrier potential depend on (radius, fill, liquid, meniscus, the
+    number of modes): tanks with equal keys share them (:meth:`TankModel.renamed`)."""
+    physics = dataclasses.replace(tank, name="", position_m=(0.0, 0.0, 0.0), damping_ratio=0.0, damping_source="given",
+                                  fill_range_m=None)
+    return (physics, cfg.liquid_of(tank), cfg.modes)
 
 
 def damping_ratio(cfg: SpacecraftConfig, index: int, model: TankModel) -> float:

@@ -17,8 +17,9 @@ and ``a`` the coefficients of the potentials that move them, so that in those co
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
-from functools import cached_property
+import functools
 
 import numpy as np
 import scipy.linalg as sla
@@ -191,6 +192,20 @@ def modal_family(system: GalerkinSystem, modes: int, gravity: float, capillary: 
     )
 
 
+def _solved(method):
+    """A property computed once per tank and kept in its :attr:`TankModel.solved`, which the tank's
+    twins share."""
+    key = method.__name__
+
+    @functools.wraps(method)
+    def get(self):
+        if key not in self.solved:
+            self.solved[key] = method(self)
+        return self.solved[key]
+
+    return property(get)
+
+
 @dataclass(frozen=True)
 class TankModel:
     """Tank-fixed slosh model of one cylindrical tank.
@@ -207,12 +222,26 @@ class TankModel:
     g_m_s2: float
     surface: StaticSurface
     modes: int
+    #: What has been solved (modes, bases, carrier potential, liquid mass), shared with twins (:meth:`renamed`).
+    solved: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.depth_ratio > 0.0:
             raise TankModelError(f"fill depth / radius = {self.depth_ratio!r} must be > 0")
         if not (isinstance(self.modes, int) and self.modes >= 1):
             raise TankModelError(f"modes = {self.modes!r} must be an integer >= 1")
+
+    def renamed(self, name: str) -> TankModel:
+        """The same tank under another ``name``: what is already solved (modes, bases, carrier
+        potential, liquid mass) is shared, not solved again; it depends on the name nowhere."""
+        return dataclasses.replace(self, name=name)
+
+    @_solved
+    def rotation(self):
+        """The transverse-rotation carrier potential (:func:`slosh_ocp.physics.rotation.transverse_rotation`)."""
+        from .rotation import transverse_rotation
+
+        return transverse_rotation(self)
 
     @property
     def depth_ratio(self) -> float:
@@ -224,7 +253,7 @@ class TankModel:
         """Bo = rho g R^2 / sigma (inf without surface tension)."""
         return bond_number(self.density_kg_m3, self.g_m_s2, self.radius_m, self.surface_tension_n_m)
 
-    @cached_property
+    @_solved
     def liquid_mass_kg(self) -> float:
         """rho (pi R^2 h + meniscus volume above the centre level)."""
         meniscus = 2.0 * np.pi * self.surface.volume_integral(quadrature_nodes(self.modes))
@@ -234,7 +263,7 @@ class TankModel:
     def is_flat(self) -> bool:
         return isinstance(self.surface, FlatSurface)
 
-    @cached_property
+    @_solved
     def basis_sizes(self) -> BasisSizes:
         """The internal basis of a curved meniscus (more functions than kept modes)."""
         return BasisSizes.for_modes(self.modes, self.surface.wall_layer, self.depth_ratio)
@@ -243,12 +272,12 @@ class TankModel:
         """The internal potential functions of family ``m`` on this tank's liquid."""
         return self._spaces[m]
 
-    @cached_property
+    @_solved
     def _spaces(self) -> dict[int, PotentialSpace]:
         liquid = MappedLiquid(self.surface, self.depth_ratio)
         return {m: PotentialSpace(liquid, m, self.basis_sizes) for m in (0, 1)}
 
-    @cached_property
+    @_solved
     def rotation_space(self) -> PotentialSpace:
         """The m = 1 potential functions of the turning-tank correction (physics/rotation.py):
         the lateral family's, or more where N is small (ROTATION_SIZES at least); ROTATION_SIZES
@@ -282,12 +311,12 @@ class TankModel:
             self.wave_basis(m),
         )
 
-    @cached_property
+    @_solved
     def lateral(self) -> ModalFamily:
         """m = 1 family (cos theta: a, c drive x; sin theta: b, d drive y)."""
         return self._build(1)
 
-    @cached_property
+    @_solved
     def axisymmetric(self) -> ModalFamily:
         """m = 0 family (a_n0, c_n0)."""
         return self._build(0)
