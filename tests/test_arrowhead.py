@@ -5,24 +5,15 @@ from __future__ import annotations
 
 import copy
 
-import casadi as ca
 import numpy as np
 import pytest
 
+from slosh_ocp.model.arrowhead import whole_jacobian_function
 from slosh_ocp.model.config import load_config, parse_config
 from slosh_ocp.model.spacecraft import Spacecraft
 from slosh_ocp.model.thrust import with_steering
 
 from conftest import MODELS, spacecraft_document, tank_entry, tomllib
-
-
-def whole_jacobians(sc: Spacecraft) -> ca.Function:
-    """A, B, C, D as one symbolic Jacobian of the whole state equation and outputs."""
-    x, u, p = ca.SX.sym("x", sc.nx), ca.SX.sym("u", 6), ca.SX.sym("p", sc.np)
-    f = sc.dynamics(x, u, p)
-    y = ca.vertcat(sc.outputs(x, u, p), x[3:6], x[9:12])
-    return ca.Function("whole", [x, u, p], [ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(y, x),
-                                            ca.jacobian(y, u)])
 
 
 def thrust_variant(steering: str, **thrust) -> Spacecraft:
@@ -74,7 +65,7 @@ def operating_points(sc: Spacecraft, rng: np.random.Generator, count: int):
 @pytest.mark.parametrize("case", list(CASES))
 def test_assembled_jacobians_equal_the_whole_symbolic_jacobian(case):
     sc = CASES[case]()
-    whole = whole_jacobians(sc)
+    whole = whole_jacobian_function(sc)
     rng = np.random.default_rng(20)
     for x, u, p in operating_points(sc, rng, 3):
         for name, new, ref in zip("ABCD", sc.linearization(x, u, p), whole(x, u, p)):

@@ -198,3 +198,14 @@ class Arrowhead:
         y = br.y
         C, D = rows(slice(y.start, y.start + 3), tr.y, slice(y.start + 3, y.stop))
         return A, B, C, D
+
+
+def whole_jacobian_function(sc: Spacecraft) -> ca.Function:
+    """``(x, u, p) -> (A, B, C, D)`` as one symbolic Jacobian of the whole state equation and
+    outputs: the former method (its cost grows like I^1.9), kept as the second method the assembly
+    is tested and benchmarked against."""
+    x, u, p = ca.SX.sym("x", sc.nx), ca.SX.sym("u", 6), ca.SX.sym("p", sc.np)
+    f = sc.dynamics(x, u, p)
+    y = ca.vertcat(sc.outputs(x, u, p), x[3:6], x[9:12])
+    return ca.Function("slosh_linear_whole", [x, u, p], [ca.jacobian(f, x), ca.jacobian(f, u), ca.jacobian(y, x),
+                                                         ca.jacobian(y, u)], ["x", "u", "p"], ["A", "B", "C", "D"])

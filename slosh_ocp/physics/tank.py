@@ -18,8 +18,8 @@ and ``a`` the coefficients of the potentials that move them, so that in those co
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
 import functools
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
