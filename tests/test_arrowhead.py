@@ -86,10 +86,3 @@ def test_assembled_jacobians_match_central_differences(case):
     B_fd = np.column_stack([(f(x, u + h * e) - f(x, u - h * e)) / (2 * h) for e in np.eye(6)])
     assert np.abs(A - A_fd).max() <= 1e-7 * np.abs(A).max()
     assert np.abs(B - B_fd).max() <= 1e-7 * np.abs(B).max()
-
-
-def test_identical_tanks_share_one_block_function():
-    sc = CASES["four identical tanks"]()
-    assert sc.arrowhead.tank_classes == [0, 0, 0, 0] and len(sc.arrowhead.tank_functions) == 1
-    two = CASES["two radii"]()
-    assert len(two.arrowhead.tank_functions) == len({t.model.radius_m for t in two.tanks}) == 2

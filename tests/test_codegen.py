@@ -35,7 +35,7 @@ def two_tank(tmp_path_factory):
 def test_generated_files(small):
     _, gen = small
     m = gen.model
-    jacobians = [f"{m}_jac{part}.{ext}" for part in ("", "_body", "_tank0", "_tank1") for ext in "ch"]
+    jacobians = [f"{m}_jac{part}.{ext}" for part in ("", "_body", "_tank") for ext in "ch"]
     assert gen.files == sorted(["Makefile", "README.md", f"main_{m}.c", *jacobians,
                                 f"{m}_model.c", f"{m}_model.h", f"{m}_sizes.h"])
     sizes = (gen.out_dir / f"{m}_sizes.h").read_text()
@@ -78,11 +78,10 @@ def test_generated_functions_match_casadi(small):
 
 @needs_cc
 def test_generated_jacobians_match_casadi(small):
-    """The assembly and its blocks (two tank classes: two radii), each compiled in its own file."""
+    """The assembly and its blocks (one tank block for two radii), each compiled in its own file."""
     sc, gen = small
     m = gen.model
-    assert set(gen.jacobian_functions) == {f"{m}_jac", f"{m}_jac_body", f"{m}_tank_inputs", f"{m}_jac_tank0",
-                                           f"{m}_jac_tank1"}
+    assert set(gen.jacobian_functions) == {f"{m}_jac", f"{m}_jac_body", f"{m}_tank_inputs", f"{m}_jac_tank"}
     built = build_c(gen)
     assert set(built.loaded) == set(gen.functions) and built.peak_rss_mb > 0
     assert check_round_trip(gen, built.loaded, samples=5) <= 1e-12

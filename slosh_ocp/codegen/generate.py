@@ -2,8 +2,8 @@
 
 :func:`generate_c` writes, for a model prefix ``M`` (the spacecraft name as a C identifier),
 ``M_model.c/.h`` (dynamics, outputs, one RK4 step, the RK4 step with the MRP shadow switch, an
-n-step propagator), ``M_jac.c/.h`` (the Jacobians, assembled from per-tank-class blocks in
-``M_jac_tank<k>.c`` and the body's in ``M_jac_body.c``, compiled in parallel: :mod:`.jacobians`),
+n-step propagator), ``M_jac.c/.h`` (the Jacobians, assembled from the tank block in ``M_jac_tank.c``
+and the body's in ``M_jac_body.c``, compiled in parallel: :mod:`.jacobians`),
 ``M_sizes.h`` (static work-array sizes as macros, so callers need no allocation), a standalone
 harness ``main_M.c`` that simulates the spacecraft and prints the ``slosh-ocp simulate`` time series
 as CSV, a ``Makefile`` and a ``README.md``. Every exported symbol starts with ``M_``, so two
@@ -76,7 +76,7 @@ class Generated:
     #: (low, high) of the runtime parameters after m0 and J (fills, thrust), as declared.
     ranges: tuple[tuple[float, float], ...] = ()
     built: Built | None = None
-    #: Base names of the Jacobian sources (the assembly, the body block, one per tank class).
+    #: Base names of the Jacobian sources (the assembly, the body block, the tank block).
     jacobian_sources: tuple[str, ...] = ()
     #: C names of the Jacobian functions (in :attr:`functions`).
     jacobian_functions: tuple[str, ...] = ()

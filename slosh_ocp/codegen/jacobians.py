@@ -2,8 +2,8 @@
 
 ``M_jac(x, u, p) -> (A, B)`` is the arrowhead assembly of :mod:`slosh_ocp.model.arrowhead`: it
 calls ``M_ode`` (for the body acceleration), ``M_tank_inputs`` and ``M_jac_body`` (in
-``M_jac_body.c``) and one ``M_jac_tank<k>`` per tank class (tanks of one radius and liquid
-share it; ``M_jac_tank<k>.c`` each), then solves one 6x6 system. Each block is generated on its
+``M_jac_body.c``) and ``M_jac_tank`` (``M_jac_tank.c``) once per tank (each tank's modal data,
+position, radius and density are its inputs), then solves one 6x6 system. Each block is generated on its
 own; in ``M_jac.c`` CasADi's copy of every block it calls is replaced by a call of the block's
 exported symbol, so each block is compiled once, in its own compiler process.
 """
@@ -31,14 +31,13 @@ def renamed(f: ca.Function, name: str) -> ca.Function:
 
 def jacobian_sources(sc: Spacecraft, model: str, ode: ca.Function) -> dict[str, list[ca.Function]]:
     """The Jacobian Functions by source base name: ``M_jac`` (the assembly, calling ``ode``, the
-    generated ``M_ode``), ``M_jac_body`` (the body block and the tanks' inputs) and ``M_jac_tank<k>``."""
+    generated ``M_ode``), ``M_jac_body`` (the body block and the tanks' inputs) and ``M_jac_tank``."""
     arrow = sc.arrowhead
-    tanks = [renamed(f, f"{model}_jac_tank{k}") for k, f in enumerate(arrow.tank_functions)]
+    tank = renamed(arrow.tank_function, f"{model}_jac_tank")
     body = renamed(arrow.body_function, f"{model}_jac_body")
     inputs = renamed(arrow.tank_inputs, f"{model}_tank_inputs")
-    assembly = arrow.function(f"{model}_jac", outputs=False, blocks=Blocks(ode, inputs, tanks, body))
-    return {f"{model}_jac": [assembly], f"{model}_jac_body": [body, inputs],
-            **{f.name(): [f] for f in tanks}}
+    assembly = arrow.function(f"{model}_jac", outputs=False, blocks=Blocks(ode, inputs, tank, body))
+    return {f"{model}_jac": [assembly], f"{model}_jac_body": [body, inputs], f"{model}_jac_tank": [tank]}
 
 
 def generate(source: str, funcs: list[ca.Function]) -> tuple[str, str]:

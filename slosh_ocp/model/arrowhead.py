@@ -51,11 +51,11 @@ class Rows:
 @dataclass(frozen=True)
 class Blocks:
     """The Functions the assembly calls: the dynamics (for ``w_dot``), the tanks' inputs, the
-    tank classes' and the body's block Jacobians."""
+    tanks' and the body's block Jacobians."""
 
     dynamics: ca.Function
     tank_inputs: ca.Function
-    tanks: list[ca.Function]
+    tank: ca.Function
     body: ca.Function
 
 
@@ -70,47 +70,38 @@ class Arrowhead:
         self.body_rows = Rows(slice(0, BODY), slice(BODY, BODY + 6), slice(BODY + 6, BODY + 15))
 
     @cached_property
-    def tank_classes(self) -> list[int]:
-        """Per tank, the index of its block Function in :attr:`tank_functions`: tanks of one radius
-        and liquid density share one (their modal data and position are its inputs)."""
-        keys = [(t.model.radius_m, t.model.density_kg_m3) for t in self.sc.tanks]
-        distinct = list(dict.fromkeys(keys))
-        return [distinct.index(k) for k in keys]
-
-    @cached_property
-    def tank_functions(self) -> list[ca.Function]:
-        """``slosh_jac_tank<k>(xb, z, w_dot, data, r, g) -> (J, dS)`` per tank class: J the
-        Jacobian of ``[xdot of z; the tank's part of R; dS; its outputs]`` with respect to
+    def tank_function(self) -> ca.Function:
+        """``slosh_jac_tank(xb, z, w_dot, data, r, size, g) -> (J, dS)``, one for every tank: J
+        the Jacobian of ``[xdot of z; the tank's part of R; dS; its outputs]`` with respect to
         ``[xb, z, w_dot]`` (``xb`` the 12 body states, ``z`` the tank's 6N states), ``dS`` (kg m)
         its displaced mass moment; ``data`` the tank's modal data
         (:class:`slosh_ocp.model.parametric.TankLayout`), ``r`` (m) its surface centre in body
-        axes, ``g`` (m/s^2) the apparent acceleration."""
+        axes, ``size`` its radius (m) and liquid density (kg/m^3), ``g`` (m/s^2) the apparent
+        acceleration."""
         sc, N = self.sc, self.sc.modes
-        out = []
-        for k in range(max(self.tank_classes) + 1):
-            model = sc.tanks[self.tank_classes.index(k)].model
-            xb, z, w_dot = ca.SX.sym("xb", BODY), ca.SX.sym("z", 6 * N), ca.SX.sym("w_dot", 6)
-            data, r, g = ca.SX.sym("data", TankLayout(N).size), ca.SX.sym("r", 3), ca.SX.sym("g")
-            terms = assembled_terms(data, r, model.radius_m, model.density_kg_m3, N)
-            v, omega = xb[3:6], xb[9:12]
-            t = sc._tank_symbols(terms, z, v, omega)
-            share = sc._tank_share(terms, t, ca.vertcat(v, omega))
-            momentum = share["momentum"]
-            residual = share["mass"] @ w_dot - share["rhs"] + gyroscopic(v, omega, momentum[:3], momentum[3:])
-            a_dot = sc._slosh_rate(terms, t, w_dot)
-            force, moment = sc._tank_loads(terms, t, terms.rate_map @ a_dot, omega, w_dot, g)
-            rows = ca.vertcat(_merge(a_dot, t.rate, N), residual, t.moment,
-                              terms.wall_x.T @ t.c, terms.wall_y.T @ t.c, force, moment)
-            J = ca.densify(ca.jacobian(rows, ca.vertcat(xb, z, w_dot)))
-            out.append(ca.Function(f"slosh_jac_tank{k}", [xb, z, w_dot, data, r, g], [J, t.moment],
-                                   ["xb", "z", "w_dot", "data", "r", "g"], ["J", "dS"]))
-        return out
+        xb, z, w_dot = ca.SX.sym("xb", BODY), ca.SX.sym("z", 6 * N), ca.SX.sym("w_dot", 6)
+        data, r, g = ca.SX.sym("data", TankLayout(N).size), ca.SX.sym("r", 3), ca.SX.sym("g")
+        size = ca.SX.sym("size", 2)
+        terms = assembled_terms(data, r, size[0], size[1], N)
+        v, omega = xb[3:6], xb[9:12]
+        t = sc._tank_symbols(terms, z, v, omega)
+        share = sc._tank_share(terms, t, ca.vertcat(v, omega))
+        momentum = share["momentum"]
+        residual = share["mass"] @ w_dot - share["rhs"] + gyroscopic(v, omega, momentum[:3], momentum[3:])
+        a_dot = sc._slosh_rate(terms, t, w_dot)
+        force, moment = sc._tank_loads(terms, t, terms.rate_map @ a_dot, omega, w_dot, g)
+        rows = ca.vertcat(_merge(a_dot, t.rate, N), residual, t.moment,
+                          terms.wall_x.T @ t.c, terms.wall_y.T @ t.c, force, moment)
+        J = ca.densify(ca.jacobian(rows, ca.vertcat(xb, z, w_dot)))
+        return ca.Function("slosh_jac_tank", [xb, z, w_dot, data, r, size, g], [J, t.moment],
+                           ["xb", "z", "w_dot", "data", "r", "size", "g"], ["J", "dS"])
 
     @cached_property
     def tank_inputs(self) -> ca.Function:
-        """``slosh_tank_inputs(p) -> (data, r, g)``: every tank's modal data (one column per tank),
-        surface centre (m, body axes) and the apparent acceleration (m/s^2) at ``p``: constants
-        for a fixed model, the Chebyshev series of :mod:`slosh_ocp.model.parametric` otherwise."""
+        """``slosh_tank_inputs(p) -> (data, r, size, g)``: every tank's modal data (one column per
+        tank), surface centre (m, body axes), radius (m) and density (kg/m^3), and the apparent
+        acceleration (m/s^2) at ``p``: constants for a fixed model, the Chebyshev series of
+        :mod:`slosh_ocp.model.parametric` otherwise."""
         sc = self.sc
         p = ca.SX.sym("p", sc.np)
         if sc.mission is None:
@@ -122,7 +113,8 @@ class Arrowhead:
             fills = sc.mission.fills(p)
             data = ca.horzcat(*[s.symbolic(h, at.g) for s, h in zip(sc.mission.series, fills)])
             r, g = ca.horzcat(*[t.position for t in at.tanks]), at.g
-        return ca.Function("slosh_tank_inputs", [p], [data, r, g], ["p"], ["data", "r", "g"])
+        size = ca.DM([[t.model.radius_m for t in sc.tanks], [t.model.density_kg_m3 for t in sc.tanks]])
+        return ca.Function("slosh_tank_inputs", [p], [data, r, size, g], ["p"], ["data", "r", "size", "g"])
 
     @cached_property
     def body_function(self) -> ca.Function:
@@ -145,7 +137,7 @@ class Arrowhead:
     @property
     def blocks(self) -> Blocks:
         """The Functions :meth:`function` calls."""
-        return Blocks(self.sc.dynamics, self.tank_inputs, self.tank_functions, self.body_function)
+        return Blocks(self.sc.dynamics, self.tank_inputs, self.tank_function, self.body_function)
 
     def function(self, name: str, outputs: bool, blocks: Blocks | None = None) -> ca.Function:
         """``name(x, u, p) -> (A, B)`` or, with ``outputs``, ``(A, B, C, D)`` (dense), calling
@@ -163,9 +155,9 @@ class Arrowhead:
         x_dot = blocks.dynamics(x, u, p)
         w_dot = ca.vertcat(x_dot[3:6], x_dot[9:12])
         xb = x[:BODY]
-        data, r, g = blocks.tank_inputs(p)
-        tanks = [blocks.tanks[k](xb, x[sc.tank_slice(i)], w_dot, data[:, i], r[:, i], g)
-                 for i, k in enumerate(self.tank_classes)]
+        data, r, size, g = blocks.tank_inputs(p)
+        tanks = [blocks.tank(xb, x[sc.tank_slice(i)], w_dot, data[:, i], r[:, i], size[:, i], g)
+                 for i in range(len(sc.tanks))]
         D = sum((dS for _, dS in tanks), ca.MX.zeros(3))
         return [J for J, _ in tanks], blocks.body(xb, u, w_dot, D, p)
 

@@ -276,9 +276,10 @@ def constant_terms(blocks: TankBlocks) -> TankTerms:
     )
 
 
-def assembled_terms(data, position, radius_m: float, density_kg_m3: float, modes: int) -> TankTerms:
-    """The terms of a tank from its data vector (:class:`TankLayout`) and surface centre ``position``
-    (m, body axes): the assembly of :func:`slosh_ocp.physics.coupling.tank_blocks` in modal
+def assembled_terms(data, position, radius_m, density_kg_m3, modes: int) -> TankTerms:
+    """The terms of a tank from its data vector (:class:`TankLayout`), surface centre ``position``
+    (m, body axes), radius (m) and liquid density (kg/m^3), numbers or CasADi expressions: the
+    assembly of :func:`slosh_ocp.physics.coupling.tank_blocks` in modal
     coordinates (``P = T = M = I``), as CasADi expressions in the data."""
     lay, N = TankLayout(modes), modes
     a, rho = radius_m, density_kg_m3
@@ -291,7 +292,7 @@ def assembled_terms(data, position, radius_m: float, density_kg_m3: float, modes
     j_t = data[lay.scalar("carrier_inertia")]
     zeta = data[lay.scalar("damping_ratio")]
     z = ca.SX.zeros(N)
-    kappa = np.concatenate([np.full(N, rho * a**5 * fac) for *_, fac in FAMILIES])
+    kappa = ca.vertcat(*[ca.repmat(rho * a**5 * fac, N, 1) for *_, fac in FAMILIES])
     L_V = rho * a**4 * ca.vertcat(ca.vertcat(np.pi * f, z, z).T, ca.vertcat(z, np.pi * f, z).T,
                                   ca.vertcat(z, z, -2.0 * np.pi * g0).T)
     L_w = rho * np.pi * a**5 * ca.vertcat(ca.vertcat(z, -e, z).T, ca.vertcat(e, z, z).T, ca.SX.zeros(1, 3 * N))
@@ -304,14 +305,14 @@ def assembled_terms(data, position, radius_m: float, density_kg_m3: float, modes
     omega = ca.vertcat(w1, w1, w0)
     stiffness = ca.diag(omega**2)
     damping = ca.diag(2.0 * zeta * omega)
-    inv_kappa = ca.DM(1.0 / kappa)
+    inv_kappa = 1.0 / kappa
     reduced = coupling @ ca.diag(inv_kappa)
     return TankTerms(
         position=position, liquid_mass=m_L, first_moment=s, carrier_inertia=carrier, frozen=frozen,
         schur=frozen - reduced @ coupling.T, coupling=coupling, momentum_map=L_V, angular_map=L_w,
         rate_map=ca.DM.eye(3 * N), reduced=reduced, body_stiffness=coupling @ stiffness,
         body_damping=coupling @ damping, slosh_scale=ca.diag(inv_kappa), slosh_stiffness=stiffness,
-        slosh_damping=damping, kinetic_energy=ca.diag(ca.DM(kappa)), potential_energy=ca.diag(kappa * omega**2),
+        slosh_damping=damping, kinetic_energy=ca.diag(kappa), potential_energy=ca.diag(kappa * omega**2),
         wall_x=a * ca.vertcat(wall1, z, wall0), wall_y=a * ca.vertcat(z, wall1, wall0),
     )
 
