@@ -44,6 +44,7 @@ from slosh_ocp.model.arrowhead import whole_jacobian_function
 from slosh_ocp.model.build import coupled_tank, coupled_tanks, tank_model
 from slosh_ocp.model.config import parse_config
 from slosh_ocp.model.spacecraft import Spacecraft
+from slosh_ocp.output.documents import modes_document
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 RADIUS, DEPTH, RHO, SIGMA, G, Z_SURFACE, START_DEG = 0.3, 0.694, 860.0, 0.0339, 0.098, -0.347, 11.25
@@ -164,19 +165,33 @@ def jacobian_rows(quick: bool) -> list[dict]:
     return rows
 
 
+def modes_seconds(doc: dict, coupled: bool) -> float:
+    """What ``modes`` computes, in process: the model, the tank table and (``coupled``) the coupled modes."""
+    start = time.perf_counter()
+    sc = Spacecraft(parse_config(doc, "ring"))
+    modes_document(sc, linearize(sc) if coupled else None)
+    return time.perf_counter() - start
+
+
 def modes_rows(quick: bool) -> list[dict]:
-    rows = []
+    repeat = 1 if quick else 2
+    full = best(lambda: modes_seconds(ring(16), True), repeat)
+    table = best(lambda: modes_seconds(ring(16), False), repeat)
     with tempfile.TemporaryDirectory() as tmp:
         path = pathlib.Path(tmp, "ring16.toml")
         path.write_text(toml_text(ring(16)))
-        full, _ = process_seconds(["modes", str(path)])
-        table, _ = process_seconds(["modes", str(path), "--tank-fixed"])
-    rows.append(row("modes, 16 identical tanks, N = 5, whole process", f"{full:.2f} s (load {load():.1f})",
-                    "earlier 7-9 s", full / 8.0, "< 7 s, no linearisation dominating", full < 7.0))
-    rows.append(row("modes --tank-fixed, 16 tanks (no linearisation), whole process",
-                    f"{table:.2f} s (load {load():.1f})", f"modes with coupled table {full:.2f} s (this run)",
-                    table / full, "< the coupled command", table < full))
-    return rows
+        process, _ = process_seconds(["modes", str(path)])
+        imports, _ = process_seconds(["models"])
+    return [
+        row("modes, 16 identical tanks, N = 5: model, tank table, coupled modes (in process)",
+            f"{full:.2f} s (load {load():.1f})", "earlier 7-9 s (whole command, 83 % linearising)", full / 8.0,
+            "< 2 s", full < 2.0),
+        row("modes --tank-fixed, 16 tanks: model and tank table, no linearisation (in process)",
+            f"{table:.2f} s (load {load():.1f})", f"with the coupled modes {full:.2f} s (this run)", table / full,
+            "< the coupled command", table < full),
+        row("modes, 16 identical tanks, whole process", f"{process:.2f} s, of which start-up ~{imports:.2f} s "
+            f"(load {load():.1f})", "earlier 7-9 s", process / 8.0, "start-up: engineer A's rows", process < 8.0),
+    ]
 
 
 def build_rows(quick: bool) -> list[dict]:
