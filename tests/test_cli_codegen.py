@@ -15,7 +15,8 @@ def test_codegen_cli_json(tmp_path, capsys):
     doc = json.loads(capsys.readouterr().out)
     m = doc["model"]
     assert m == "paper_two_tanks_h06"
-    assert set(doc["functions"]) == {f"{m}_{kind}" for kind in ("ode", "outputs", "jac", "rk4", "step", "propagate")}
+    kinds = ("ode", "outputs", "jac", "rk4", "step", "propagate", "jac_body", "jac_tank", "tank_inputs")
+    assert set(doc["functions"]) == {f"{m}_{kind}" for kind in kinds}
     assert doc["runtime_parameters"] == ["m0", "Jxx", "Jyy", "Jzz", "Jxy", "Jxz", "Jyz"]
     assert sorted(p.name for p in out.iterdir()) == sorted([*doc["files"], MARKER])
 
