@@ -292,8 +292,9 @@ def _sweep_parser(sub, common: argparse.ArgumentParser) -> None:
                 sw.add_argument(option.flag, dest=option.name, action="store_true", default=argparse.SUPPRESS,
                                 help=f"{option.help} [{tasks}]")
             else:
+                optional = {"nargs": "?", "const": option.const} if option.const is not None else {}
                 sw.add_argument(option.flag, dest=option.name, type=option.kind, default=argparse.SUPPRESS,
-                                help=f"{option.help} [{tasks}]")
+                                help=f"{option.help} [{tasks}]", **optional)
 
 
 # --- parsing helpers -----------------------------------------------------------------------------

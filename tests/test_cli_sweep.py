@@ -109,6 +109,27 @@ def _case_file(tmp_path, base, row, fields, name):
     return str(path)
 
 
+def _assert_row_is_the_run(row, columns, end_s):
+    """The row's metrics recomputed from a run's time-series columns: the wall waves (peak, and
+    after ``end_s``), the body rate and the rotation angle of the Euler angles."""
+    after = columns["t"] >= end_s
+    for tank in ("t1", "t2"):
+        wave = np.maximum(np.abs(columns[f"wave_{tank}_x"]), np.abs(columns[f"wave_{tank}_y"]))
+        assert row[f"wave_{tank}_max_m"] == pytest.approx(wave.max(), rel=1e-9)
+        assert row[f"wave_{tank}_residual_m"] == pytest.approx(wave[after].max(), rel=1e-9)
+    rate = np.sqrt(columns["wx"] ** 2 + columns["wy"] ** 2 + columns["wz"] ** 2)
+    euler = np.column_stack([columns["yaw"], columns["pitch"], columns["roll"]])
+    angle = Rotation.from_euler("ZYX", euler).magnitude()
+    assert row["rate_max_rad_s"] == pytest.approx(rate.max(), rel=1e-9)
+    assert row["attitude_max_rad"] == pytest.approx(angle.max(), rel=1e-8)
+    assert row["attitude_final_rad"] == pytest.approx(angle[-1], rel=1e-8)
+
+
+def _timeseries(path) -> dict[str, np.ndarray]:
+    series = np.genfromtxt(path, delimiter=",", names=True)
+    return {name: series[name] for name in series.dtype.names}
+
+
 def test_grid_of_simulations_equals_the_single_commands(tmp_path, small_two_tanks, scheduler, capsys):
     out = tmp_path / "sweep"
     vary = ["tanks.t1.fill_depth=0.5,0.694", "spacecraft.mass=700,900"]
@@ -126,23 +147,12 @@ def test_grid_of_simulations_equals_the_single_commands(tmp_path, small_two_tank
         if k == 0:  # the command itself: its time series file
             assert main(["simulate", path, "--duration", "12", "--dt", "0.02", "--pulse", "5",
                          "--out", str(tmp_path / "single")]) == 0
-            series = np.genfromtxt(tmp_path / "single" / "timeseries.csv", delimiter=",", names=True)
-            columns = {name: series[name] for name in series.dtype.names}
+            columns = _timeseries(tmp_path / "single" / "timeseries.csv")
         else:  # the library call behind it, on the case's own file
             traj = simulate(Spacecraft(load_config(path)), step(10.0, 5.0, "x"), 12.0, 0.02)
             columns = {"t": traj.t, **{n: traj.output(n) for n in traj.output_names},
                        **{n: traj.state(n) for n in ("wx", "wy", "wz")}}
-        after = columns["t"] >= 5.0  # the 5 s pulse has ended
-        for tank in ("t1", "t2"):
-            wave = np.maximum(np.abs(columns[f"wave_{tank}_x"]), np.abs(columns[f"wave_{tank}_y"]))
-            assert row[f"wave_{tank}_max_m"] == pytest.approx(wave.max(), rel=1e-9)
-            assert row[f"wave_{tank}_residual_m"] == pytest.approx(wave[after].max(), rel=1e-9)
-        rate = np.sqrt(columns["wx"] ** 2 + columns["wy"] ** 2 + columns["wz"] ** 2)
-        euler = np.column_stack([columns["yaw"], columns["pitch"], columns["roll"]])
-        angle = Rotation.from_euler("ZYX", euler).magnitude()
-        assert row["rate_max_rad_s"] == pytest.approx(rate.max(), rel=1e-9)
-        assert row["attitude_max_rad"] == pytest.approx(angle.max(), rel=1e-8)
-        assert row["attitude_final_rad"] == pytest.approx(angle[-1], rel=1e-8)
+        _assert_row_is_the_run(row, columns, 5.0)  # the 5 s pulse has ended
     series = pq.read_table(out / "report" / "series.parquet")
     assert series.num_rows == 4 * 12 and set(series.column("case").to_pylist()) == {0, 1, 2, 3}
     assert {"vs_tanks.t1.fill_depth.png", "vs_spacecraft.mass.png"} <= set(summary["files"])
@@ -204,6 +214,37 @@ def test_a_fill_sweep_of_a_parametric_model_shares_it_and_equals_the_single_comm
         for tank in ("t1", "t2"):
             peak = max(single["peaks"][f"wave_{tank}_{wall}"]["max_abs"] for wall in "xy")
             assert row[f"wave_{tank}_max_m"] == pytest.approx(peak, rel=1e-6)
+
+
+def test_closed_loop_rows_equal_simulate_with_the_controller(tmp_path, small_two_tanks, scheduler, capsys):
+    """A grid over the config's own [controller] (sampled PD with a torque limit) and a fill: each
+    row is ``simulate CASE --controller`` on the case's file, and the loop holds the attitude the
+    open loop loses."""
+    base = tmp_path / "controlled.toml"
+    base.write_text(small_two_tanks.read_text() + '\n[controller]\ntype = "pd"\naxes = ["roll", "pitch", "yaw"]\n'
+                    'bandwidth_hz = 0.02\nsample_time = 0.1\ntorque_limit = 5.0\n')
+    out, run = tmp_path / "sweep", ["--duration", "12", "--dt", "0.02", "--pulse", "5"]
+    assert main(["sweep", str(base), "--task", "simulate", *run, "--controller", "--vary",
+                 "controller.bandwidth_hz=0.01,0.05", "--vary", "tanks.t2.fill_depth=0.3,0.4164", "--out", str(out),
+                 "--scheduler", scheduler]) == 0
+    capsys.readouterr()
+    rows = _table(out)
+    assert len(rows) == 4 and all(row["error"] is None for row in rows)
+    fields = ["controller.bandwidth_hz", "tanks.t2.fill_depth"]
+    for k, row in enumerate(rows):
+        case = _case_file(tmp_path, base, row, fields, f"case{k}")
+        single = tmp_path / f"single{k}"
+        assert main(["simulate", case, *run, "--controller", "--out", str(single)]) == 0
+        _assert_row_is_the_run(row, _timeseries(single / "timeseries.csv"), 5.0)
+    open_loop = tmp_path / "open"
+    assert main(["sweep", str(base), "--task", "simulate", *run, "--out", str(open_loop),
+                 "--scheduler", scheduler]) == 0
+    capsys.readouterr()
+    (free,) = _table(open_loop)
+    slow, fast = sorted((row for row in rows if row["tanks.t2.fill_depth"] == 0.4164),
+                        key=lambda row: row["controller.bandwidth_hz"])
+    assert fast["attitude_max_rad"] < slow["attitude_max_rad"] < free["attitude_max_rad"]  # the gains varied
+    assert fast["attitude_final_rad"] < 0.1 * free["attitude_final_rad"]
 
 
 def test_margins_rows_equal_the_margins_command(tmp_path, small_two_tanks, scheduler, capsys):

@@ -23,6 +23,7 @@ class Option:
     required: bool = False
     unit: str = ""
     flag_name: str = ""  #: the command's flag when it is not ``--name`` (``mode_selection`` is ``--modes``)
+    const: Any = None  #: the value of the flag given without one (``--controller``: the config's table)
 
     @property
     def flag(self) -> str:
@@ -81,6 +82,11 @@ _OCP_OPTIONS = (
     Option("intervals", int, None, "mesh intervals (default: 20 per shortest slosh period)"),
 )
 
+#: ``--controller`` without a value: each case's own ``[controller]`` table.
+CONFIG_CONTROLLER = "config"
+_CONTROLLER_HELP = ("each case's [controller] table (the flag alone, or \"config\"), a TOML file with one, or an "
+                    "inline TOML table")
+
 #: Each task's options.
 OPTIONS: dict[str, tuple[Option, ...]] = {
     "modes": (),
@@ -89,12 +95,14 @@ OPTIONS: dict[str, tuple[Option, ...]] = {
         Option("duration", float, 100.0, "simulated time (s), default 100", unit="s"),
         Option("dt", float, 0.01, "RK4 step and output interval (s), default 0.01", unit="s"),
         Option("integrator", str, "rk4", "rk4 (default) or cvodes"),
+        Option("controller", str, None, "a controller in the loop (default none): " + _CONTROLLER_HELP,
+               const=CONFIG_CONTROLLER),
         Option("series_dt", float, 1.0, "keep each case's wave, attitude and rate as maxima over windows of this "
                                         "length (s), for percentile bands; 0: none; default 1", unit="s"),
     ),
     "linearize": (Option("count", int, 4, "coupled modes reported per case, default 4"),),
     "shape": _SHAPE_OPTIONS,
     "ocp": _OCP_OPTIONS,
-    "margins": (Option("controller", str, "config", 'the controller: each case\'s [controller] table ("config", '
-                                                    "default), a TOML file with one, or an inline TOML table"),),
+    "margins": (Option("controller", str, CONFIG_CONTROLLER, "the controller (default config): " + _CONTROLLER_HELP,
+                       const=CONFIG_CONTROLLER),),
 }

@@ -23,11 +23,11 @@ import numpy as np
 
 from ..checks import is_finite_number
 from ..errors import ShaperError, SweepError
-from ..model.config import SpacecraftConfig
+from ..model.config import ControllerConfig, SpacecraftConfig
 from ..sim.drivers import Driver, build_driver
-from ..sim.simulate import INTEGRATORS, rk4_states, simulate_cvodes, step_count
+from ..sim.simulate import INTEGRATORS, rk4_states, simulate, simulate_cvodes, step_count
 from .models import Models
-from .options import OPTIONS, Option
+from .options import CONFIG_CONTROLLER, OPTIONS, Option
 
 
 @dataclass(frozen=True)
@@ -90,13 +90,38 @@ def _driver(options: dict[str, Any]) -> Driver:
                         axis=options["axis"])
 
 
-def _prepare_simulate(options: dict[str, Any]) -> Driver:
+@dataclass(frozen=True)
+class Simulation:
+    """A simulate case's library objects: the driver and the ``controller`` option's table (None:
+    each case's own ``[controller]`` when the option is ``config``, or no controller)."""
+
+    driver: Driver
+    controller: ControllerConfig | None = None
+
+
+def _given_controller(spec: str | None) -> ControllerConfig | None:
+    """The table of a ``controller`` option: a file or an inline table (None: none, or each case's own)."""
+    from ..model.config import load_controller
+
+    return None if spec in (None, CONFIG_CONTROLLER) else load_controller(spec)
+
+
+def _controller_table(case: Case, given: ControllerConfig | None) -> ControllerConfig:
+    """The controller table of a case: the option's, else the case's own ``[controller]``."""
+    table = given or case.config.controller
+    if table is None:
+        raise SweepError("sweep", "controller", CONFIG_CONTROLLER, "the case's config has no [controller] table: "
+                                                                   "give --controller FILE.toml or an inline table")
+    return table
+
+
+def _prepare_simulate(options: dict[str, Any]) -> Simulation:
     if options["integrator"] not in INTEGRATORS:
         raise SweepError("sweep", "integrator", options["integrator"], f"must be one of {', '.join(INTEGRATORS)}")
     step_count(options["duration"], options["dt"])
     if not (is_finite_number(options["series_dt"]) and options["series_dt"] >= 0):
         raise SweepError("sweep", "series_dt", options["series_dt"], "must be a finite number >= 0 (s; 0: none)")
-    return _driver(options)
+    return Simulation(_driver(options), _given_controller(options["controller"]))
 
 
 def window_max(t: np.ndarray, signal: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
@@ -138,8 +163,25 @@ def motion_metrics(names: list[str], t: np.ndarray, x: np.ndarray, waves: np.nda
     return metrics, series
 
 
+def _run_closed_loop(case: Case) -> Outcome:
+    """``simulate --controller``: the controller designed on the case's own model (as the command
+    designs it on the case's file) and flown in the loop on that model."""
+    from ..analysis.configured import build_controller
+
+    options, driver = case.options, case.prepared.driver
+    sc = case.models.exact(case.config)
+    controller = build_controller(sc, _controller_table(case, case.prepared.controller))
+    traj = simulate(sc, driver, options["duration"], options["dt"], integrator=options["integrator"],
+                    controller=controller)
+    waves = np.column_stack([traj.output(f"wave_{tank}_{wall}") for tank in sc.tank_names for wall in "xy"])
+    metrics, series = motion_metrics(sc.tank_names, traj.t, traj.x, waves, driver.end_time, options["series_dt"])
+    return Outcome(metrics, series)
+
+
 def _run_simulate(case: Case) -> Outcome:
-    options, driver = case.options, case.prepared
+    if case.options["controller"] is not None:
+        return _run_closed_loop(case)
+    options, driver = case.options, case.prepared.driver
     sc, p = case.models.parametric(case.config)
     duration, dt = options["duration"], options["dt"]
     engine = "vm"
@@ -155,11 +197,15 @@ def _run_simulate(case: Case) -> Outcome:
 
 
 def _simulate_steps(options: dict[str, Any]) -> int | None:
-    return step_count(options["duration"], options["dt"]) if options["integrator"] == "rk4" else None
+    """RK4 steps of the shared model's propagator (None: CVODES, or a closed loop on the case's own model)."""
+    if options["integrator"] != "rk4" or options["controller"] is not None:
+        return None
+    return step_count(options["duration"], options["dt"])
 
 
 SIMULATE = Task(
-    "simulate", "the coupled spacecraft under a driver: peak and residual wall wave per tank, peak rate and attitude",
+    "simulate", "the coupled spacecraft under a driver (and a controller): peak and residual wall wave per tank, peak "
+                "rate and attitude",
     OPTIONS["simulate"],
     _prepare_simulate, _run_simulate, steps=_simulate_steps)
 
@@ -279,11 +325,9 @@ def _run_ocp(case: Case) -> Outcome:
 # --- margins -------------------------------------------------------------------------------------
 
 
-def _prepare_margins(options: dict[str, Any]) -> Any:
+def _prepare_margins(options: dict[str, Any]) -> ControllerConfig | None:
     """The controller table of ``--controller`` (None: each case's own ``[controller]``)."""
-    from ..model.config import load_controller
-
-    return None if options["controller"] == "config" else load_controller(options["controller"])
+    return _given_controller(options["controller"])
 
 
 def _finite(value: float) -> float | None:
@@ -298,10 +342,7 @@ def _run_margins(case: Case) -> Outcome:
     from ..analysis.margins import loop_margins
 
     sc = case.models.exact(case.config)
-    table = case.prepared or sc.config.controller
-    if table is None:
-        raise SweepError("sweep", "controller", "config", "the case's config has no [controller] table: give "
-                                                          "--controller FILE.toml or an inline table")
+    table = _controller_table(case, case.prepared)
     lin = linearize(sc)
     report = loop_margins(sc, build_controller(sc, table, lin), lin)
     metrics: dict[str, Any] = {"stable": report.stable,
