@@ -5,17 +5,20 @@ h2 = 0.6 h1, a 10 N push along x for 10 s, 100 s at dt = 0.01 s) stray when the 
 thrust are not what the file says. Dispersions (Latin hypercube, seed 1): each fill depth normal
 with a 2 % standard deviation, the tank bottoms kept in place (the surface moves, not the tank:
 ``position[2] = 0.347 - fill_depth``); the apparent axial acceleration g (main-engine thrust over
-mass) normal with 5 %. The attitude controller of the controllers issue has not landed, so the
-spacecraft flies open loop, as in the paper.
+mass) normal with 5 %. Each draw flies twice: open loop, as in the paper, and with the attitude
+hold of ``studies/attitude_control.py`` in the loop (a PD on roll, pitch and yaw designed for
+0.02 Hz and damping 0.7 on the rigid vehicle, torques limited to 5 N m; the sweep's
+``--controller``), designed on each case's own model.
 
 Measured per case (the sweep's simulate task): peak and residual (after the push) wall wave per
 tank, peak body rate, peak and final rotation angle; the window maxima of wave height, attitude
 and rate every second give the percentile bands (5-95 %, 25-75 %, median) against time, beside
-the nominal run. The Spearman rank correlations say which input drives which output.
+the nominal run, open loop (top row) and with the controller (bottom row). The Spearman rank
+correlations say which input drives which output.
 
-Writes into ``--out``: the sweep folder ``sweep/`` (its ``report/`` has the table, the series, the
-summary and the sweep's own figures), ``monte_carlo.json`` (percentiles, correlations, nominal) and
-``monte_carlo.png``.
+Writes into ``--out``: the sweep folders ``sweep/`` (open loop) and ``sweep_controlled/`` (each
+``report/`` has the table, the series, the summary and the sweep's own figures),
+``monte_carlo.json`` (per variant: percentiles, correlations, nominal) and ``monte_carlo.png``.
 
     python studies/monte_carlo.py --out out/studies/monte_carlo [--samples 200] [--quick] [--workers N]
 
@@ -30,7 +33,8 @@ import sys
 import numpy as np
 import pyarrow.parquet as pq
 
-from slosh_ocp.model.config import load_config, read_document
+from slosh_ocp.analysis.configured import build_controller
+from slosh_ocp.model.config import load_config, load_controller, read_document
 from slosh_ocp.model.spacecraft import Spacecraft
 from slosh_ocp.output import files
 from slosh_ocp.sim.drivers import step
@@ -43,6 +47,11 @@ MODEL = pathlib.Path(__file__).resolve().parents[1] / "models" / "paper_two_tank
 BOTTOM_Z = 0.347  #: body z of both tank bottoms (m): position[2] + fill_depth in the file
 FILL_SD, G_SD = 0.02, 0.05  #: relative standard deviations
 FMAX, PULSE = 10.0, 10.0
+#: The attitude hold flown in the loop (as ``studies/attitude_control.py``: 0.02 Hz, 5 N m).
+CONTROLLER = '{type = "pd", axes = ["roll", "pitch", "yaw"], bandwidth_hz = 0.02, damping = 0.7, torque_limit = 5.0}'
+#: The two variants: (name, sweep folder, controller option, row title).
+VARIANTS = (("open_loop", "sweep", None, "open loop"),
+            ("controlled", "sweep_controlled", CONTROLLER, "attitude hold (PD 0.02 Hz, 5 N m)"))
 
 
 def dispersions(doc: dict) -> tuple[list[str], list[str]]:
@@ -57,37 +66,64 @@ def dispersions(doc: dict) -> tuple[list[str], list[str]]:
     return vary, settings
 
 
-def nominal_series(duration: float) -> dict[str, np.ndarray]:
-    """The undispersed run's wave heights (both wall points, m) and rotation angle (rad)."""
+def nominal_series(duration: float, controller: str | None) -> dict[str, np.ndarray]:
+    """The undispersed run's wave heights (both wall points, m) and rotation angle (rad), with
+    ``controller`` (an inline table) in the loop or open loop."""
     sc = Spacecraft(load_config(MODEL))
-    traj = simulate(sc, step(FMAX, PULSE, "x"), duration, 0.01)
+    ctrl = None if controller is None else build_controller(sc, load_controller(controller))
+    traj = simulate(sc, step(FMAX, PULSE, "x"), duration, 0.01, controller=ctrl)
     out = {"t_s": traj.t, "attitude_rad": 4 * np.arctan(np.linalg.norm(traj.x[:, 6:9], axis=1))}
     for tank in sc.tank_names:
         out[f"wave_{tank}_m"] = np.maximum(np.abs(traj.output(f"wave_{tank}_x")), np.abs(traj.output(f"wave_{tank}_y")))
     return out
 
 
-def plot(path: pathlib.Path, series: dict[str, list], nominal: dict[str, np.ndarray], count: int) -> None:
+def plot(path: pathlib.Path, runs: list[dict], count: int) -> None:
+    """One row per variant (``runs``: title, series of the sweep, nominal run), one column per signal."""
     import matplotlib.pyplot as plt
 
+    nominal = runs[0]["nominal"]
     signals = [(n, "wall wave height (mm)", 1e3) for n in nominal if n.startswith("wave_")]
     signals.append(("attitude_rad", "rotation from the start (deg)", 180 / np.pi))
-    fig, axes = plt.subplots(1, len(signals), figsize=(5.2 * len(signals), 4.0), squeeze=False)
-    t = np.array(series["t_s"])
-    for ax, (name, label, scale) in zip(axes[0], signals):
-        draw_bands(ax, *percentile_bands(t, np.array(series[name], float)), scale)
-        ax.plot(nominal["t_s"], scale * nominal[name], color="k", lw=0.6, alpha=0.7, label="nominal run")
-        tank = name.split("_")[1] if name.startswith("wave_") else None
-        ax.set_title(f"tank {tank}" if tank else "attitude", fontsize=10)
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(label)
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="upper right")
+    fig, axes = plt.subplots(len(runs), len(signals), figsize=(5.2 * len(signals), 3.6 * len(runs)), squeeze=False,
+                             sharex=True, sharey="col")
+    for row, run in zip(axes, runs):
+        t = np.array(run["series"]["t_s"])
+        for ax, (name, label, scale) in zip(row, signals):
+            draw_bands(ax, *percentile_bands(t, np.array(run["series"][name], float)), scale)
+            ax.plot(run["nominal"]["t_s"], scale * run["nominal"][name], color="k", lw=0.6, alpha=0.7,
+                    label="nominal run")
+            tank = name.split("_")[1] if name.startswith("wave_") else None
+            ax.set_title(f"{run['title']}: " + (f"tank {tank}" if tank else "attitude"), fontsize=10)
+            ax.set_xlabel("time (s)")
+            ax.set_ylabel(label)
+            ax.tick_params(labelbottom=True, labelleft=True)
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=8, loc="upper right")
     fig.suptitle(f"Two-tank burn ({FMAX:g} N for {PULSE:g} s), {count} cases: fills ±{FILL_SD:.0%}, "
                  f"thrust (g) ±{G_SD:.0%} (1 sigma); bands of the 1 s window maxima")
     fig.tight_layout()
     files.save_figure(path, fig)
     plt.close(fig)
+
+
+def variant(name: str, folder: pathlib.Path, controller: str | None, doc: dict, vary: list[str],
+            settings: list[str], samples: int, duration: float, args: argparse.Namespace) -> dict:
+    """One variant's sweep (``controller`` None: open loop), its series and nominal run, and its
+    document: percentiles, rank correlations, nominal peaks."""
+    options = {"duration": duration, "fmax": FMAX, "pulse": PULSE, "controller": controller}
+    sweep = define_sweep(str(MODEL), doc, "simulate", options, vary, settings, samples=samples, seed=1)
+    summary = run_sweep(sweep, folder, workers=args.workers, scheduler=args.scheduler)
+    nominal = nominal_series(duration, controller)
+    metrics = {k: {f"p{p}": stats[f"p{p}"] for p in PERCENTILES} for k, stats in summary["metrics"].items()
+               if stats.get("count")}
+    document = {"controller": controller, "failed": summary["failed"], "percentiles": metrics,
+                "sensitivity": summary["sensitivity"], "run": summary["run"],
+                "nominal": {"wave_max_m": {k: float(v.max()) for k, v in nominal.items() if k.startswith("wave_")},
+                            "attitude_max_rad": float(nominal["attitude_rad"].max()),
+                            "attitude_final_rad": float(nominal["attitude_rad"][-1])}}
+    series = pq.read_table(folder / "report" / "series.parquet").to_pydict()
+    return {"name": name, "document": document, "series": series, "nominal": nominal, "summary": summary}
 
 
 def main() -> int:
@@ -102,28 +138,27 @@ def main() -> int:
     out = pathlib.Path(args.out)
     doc = read_document(MODEL)
     vary, settings = dispersions(doc)
-    sweep = define_sweep(str(MODEL), doc, "simulate", {"duration": duration, "fmax": FMAX, "pulse": PULSE}, vary,
-                         settings, samples=samples, seed=1)
-    summary = run_sweep(sweep, out / "sweep", workers=args.workers, scheduler=args.scheduler)
-    series = pq.read_table(out / "sweep" / "report" / "series.parquet").to_pydict()
-    nominal = nominal_series(duration)
-    metrics = {name: {f"p{p}": stats[f"p{p}"] for p in PERCENTILES} for name, stats in summary["metrics"].items()
-               if stats.get("count")}
-    doc_out = {"model": str(MODEL), "samples": samples, "duration_s": duration, "dispersions": vary,
-               "settings": settings, "failed": summary["failed"], "percentiles": metrics,
-               "sensitivity": summary["sensitivity"], "run": summary["run"],
-               "nominal": {"wave_max_m": {k: float(v.max()) for k, v in nominal.items() if k.startswith("wave_")},
-                           "attitude_final_rad": float(nominal["attitude_rad"][-1])}}
-    files.write_json(out / "monte_carlo.json", doc_out)
-    plot(out / "monte_carlo.png", series, nominal, samples - summary["failed"])
-    for name in ("wave_t1_max_m", "wave_t2_max_m", "attitude_final_rad"):
-        p = metrics[name]
-        scale, unit = (1e3, "mm") if name.endswith("_m") else (180 / np.pi, "deg")
-        drivers = sorted(summary["sensitivity"][name].items(), key=lambda kv: -abs(kv[1] or 0))
-        print(f"{name}: median {scale * p['p50']:.4g} {unit}, 5-95 % {scale * p['p5']:.4g} .. {scale * p['p95']:.4g} "
-              f"{unit}; rank correlation " + ", ".join(f"{k} {v:+.2f}" for k, v in drivers if v is not None))
-    print(f"wrote {out}: monte_carlo.json, monte_carlo.png, sweep/ ({summary['run']['seconds']:.0f} s, "
-          f"{summary['run']['workers']} workers)")
+    runs = []
+    for name, folder, controller, title in VARIANTS:
+        runs.append(dict(variant(name, out / folder, controller, doc, vary, settings, samples, duration, args),
+                         title=title))
+    files.write_json(out / "monte_carlo.json", {
+        "model": str(MODEL), "samples": samples, "duration_s": duration, "dispersions": vary, "settings": settings,
+        **{run["name"]: run["document"] for run in runs}})
+    plot(out / "monte_carlo.png", runs, samples - max(run["document"]["failed"] for run in runs))
+    for run in runs:
+        metrics, sensitivity = run["document"]["percentiles"], run["document"]["sensitivity"]
+        print(f"{run['title']}:")
+        for name in ("wave_t1_max_m", "wave_t2_max_m", "attitude_max_rad", "attitude_final_rad"):
+            p = metrics[name]
+            scale, unit = (1e3, "mm") if name.endswith("_m") else (180 / np.pi, "deg")
+            drivers = sorted(sensitivity[name].items(), key=lambda kv: -abs(kv[1] or 0))
+            print(f"  {name}: median {scale * p['p50']:.4g} {unit}, 5-95 % {scale * p['p5']:.4g} .. "
+                  f"{scale * p['p95']:.4g} {unit}; rank correlation "
+                  + ", ".join(f"{k} {v:+.2f}" for k, v in drivers if v is not None))
+        print(f"  ({run['document']['failed']} failed; {run['summary']['run']['seconds']:.0f} s on "
+              f"{run['summary']['run']['workers']} workers)")
+    print(f"wrote {out}: monte_carlo.json, monte_carlo.png, sweep/, sweep_controlled/")
     return 0
 
 
