@@ -105,6 +105,10 @@ def _parser() -> argparse.ArgumentParser:
     )
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", help="show the traceback of an unexpected internal error")
+    common.add_argument("--quiet", action="store_true", help="no progress bars (results, warnings and errors only)")
+    common.add_argument("-v", "--verbose", action="store_true",
+                        help="also the solvers' and compilers' own output (IPOPT's log, the compiler commands), on "
+                             "standard error")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     verify_point = argparse.ArgumentParser(add_help=False)
@@ -196,7 +200,6 @@ def _parser() -> argparse.ArgumentParser:
                           "(bound TORQUE, N m) driven beside the force")
     ocp.add_argument("--solver-option", action="append", default=[], metavar="KEY=VALUE",
                      help="an IPOPT option for every solve (e.g. max_iter=1000, print_level=5); repeatable")
-    ocp.add_argument("--quiet", action="store_true", help="no progress lines on standard error")
     ocp.add_argument("--time-weight", type=float, help="cost per second of maneuver time (default 1 with --min-time)")
     ocp.add_argument("--effort-weight", type=float,
                      help="cost per unit of int (u/umax)^2 dt, s (default 1 with --tf, 1e-4 with --min-time)")
@@ -380,14 +383,6 @@ def _channels(items: list[str]):
     return out
 
 
-def _progress(line: dict) -> None:
-    """One line on standard error every 10 IPOPT iterations of a solve (and its first)."""
-    if line["iteration"] % 10 == 0:
-        print(f"slosh-ocp: {line['stage']}: iteration {line['iteration']}, objective {line['objective']:.6g}, "
-              f"constraint violation {line['constraint_violation']:.1e}, {line['seconds']:.1f} s", file=sys.stderr,
-              flush=True)
-
-
 def _fills(given: str | list[str] | None) -> dict[str, float]:
     """``--fill t1=0.35,t2=0.20`` (or several ``--fill`` options) as {tank: depth in m}; the
     library checks the tanks and ranges."""
@@ -470,7 +465,7 @@ def _warn(warnings: list[str]) -> None:
 SETTING_KEYS = {"duration": "duration_s", "dt": "dt_s", "pulse": "pulse_s", "ramp": "ramp_s", "tf": "tf_s",
                 "wmin": "wmin_rad_s", "wmax": "wmax_rad_s"}
 #: Options that are not settings of the computation (where the results go, how they are shown).
-NOT_SETTINGS = ("command", "config", "json", "out", "debug", "quiet")
+NOT_SETTINGS = ("command", "config", "json", "out", "debug", "quiet", "verbose")
 
 
 def _settings(args: argparse.Namespace) -> dict[str, Any]:
@@ -778,14 +773,23 @@ def _run_ocp(args: argparse.Namespace) -> int:
     if args.intervals is not None and not 2 <= args.intervals <= MAX_INTERVALS:
         raise OptionError("--intervals", args.intervals, f"must be an integer from 2 to {MAX_INTERVALS}")
     options = _key_values("--solver-option", args.solver_option)
+    from .output import progress
+
+    if progress.verbose():  # IPOPT's own log (its banner, the iterations), on standard error
+        options = {"print_level": 5, "sb": "no", **options}
     _check_out(args)
     sc = _spacecraft(args.config)
     p = _parameters(sc, args)
     if args.robust:
         return _run_robust(args, sc, man)
     # Designed on the model built directly at the design point (the collocation reads fixed matrices).
-    result = solve_maneuver(sc if p is None else sc.snapshot(p), man, args.intervals, solver_options=options,
-                            progress=None if args.quiet or args.json else _progress)
+    bar = progress.SolverProgress()
+    with progress.solver_output():
+        try:
+            result = solve_maneuver(sc if p is None else sc.snapshot(p), man, args.intervals, solver_options=options,
+                                    progress=bar)
+        finally:
+            bar.close()
     return _finish_maneuver(args, sc, result.driver, _document(args, sc, ocp_document(sc, man, result)),
                             f"{sc.config.name}: optimal {args.maneuver}")
 
@@ -948,6 +952,9 @@ def main(argv: list[str] | None = None) -> int:
     except _UsageError as exc:
         return _fail(argv, command, str(exc), 2)
     os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files, never windows
+    from .output.progress import NORMAL, QUIET, VERBOSE, set_verbosity
+
+    set_verbosity(QUIET if args.quiet else VERBOSE if args.verbose else NORMAL)
     try:
         return COMMANDS[args.command](args)
     except SloshError as exc:

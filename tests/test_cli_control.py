@@ -1,5 +1,5 @@
 """The closed-loop command line: ``margins``, ``simulate --controller``, ``[controller]`` tables,
-``ocp --solver-option`` and its progress lines, and the end ``ocp`` reports."""
+``ocp --solver-option``, and the end ``ocp`` reports."""
 from __future__ import annotations
 
 import json
@@ -100,8 +100,7 @@ def test_ocp_reports_the_end_used_and_why_and_passes_solver_options(one_tank, tm
     assert "Maximum_Iterations_Exceeded after 1 iterations" in capsys.readouterr().err
     assert not (tmp_path / "a").exists()
     assert main([*base, "--out", str(tmp_path / "b"), "--solver-option", "print_level=0"]) == 0
-    captured = capsys.readouterr()
-    assert "iteration 0" in captured.err  # progress lines on standard error
+    assert "iter" not in capsys.readouterr().err  # not a terminal: no progress (tests/test_progress.py)
     doc = json.loads((tmp_path / "b" / "summary.json").read_text())
     assert doc["end"] in ("slosh-free", "reachable") and doc["end_requested"] == "auto"
     assert "first order" in doc["end_reason"]

@@ -38,7 +38,7 @@ import numpy as np
 from ..errors import CodegenError, SimulationError
 from ..model.names import c_identifier
 from ..model.spacecraft import Spacecraft
-from ..output import files
+from ..output import files, progress
 from ..sim.simulate import rk4_step, shadowed
 from .harness import harness_source, makefile_text, parameter_ranges, readme_text
 
@@ -208,19 +208,27 @@ def build_c(gen: Generated, jacobians: bool = True) -> Built:
         cmd = [cc, *CFLAGS, "-fPIC", "-c", "-o", str(out / f"{source}.o"), str(out / f"{source}.c")]
         jobs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
     link = [cc, "-shared", "-o", str(lib), *(str(out / f"{source}.o") for source in sources), "-lm"]
-    for cmd, proc in jobs:
-        _, err = proc.communicate()
-        if proc.returncode != 0:
-            raise CodegenError(f"{' '.join(cmd)} failed:\n{err.strip()}")
-    proc = subprocess.run(link, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise CodegenError(f"{' '.join(link)} failed:\n{proc.stderr.strip()}")
+    with progress.bar(len(jobs) + 1, f"compiling {gen.model}", "file") as bar:
+        for cmd, proc in jobs:
+            _, err = proc.communicate()
+            _compiled(cmd, proc.returncode, err, bar)
+        proc = subprocess.run(link, capture_output=True, text=True)
+        _compiled(link, proc.returncode, proc.stderr, bar)
     seconds = time.perf_counter() - start
     for source in sources:
         (out / f"{source}.o").unlink()
     jac = f"{gen.model}_jac"
     loaded = {name: ca.external(name, str(lib)) for name in gen.functions if jacobians or name != jac}
     return Built(lib, loaded, seconds)
+
+
+def _compiled(cmd: list[str], status: int, err: str, bar) -> None:
+    """One compiler run done: its command and messages with ``-v``, a step of ``bar``; a failure
+    is a :class:`CodegenError` with its messages."""
+    progress.note(" ".join(cmd) + (f"\n{err.strip()}" if err.strip() else ""))
+    if status != 0:
+        raise CodegenError(f"{' '.join(cmd)} failed:\n{err.strip()}")
+    bar.update()
 
 
 def check_round_trip(gen: Generated, loaded: dict[str, ca.Function], samples: int = 10, seed: int = 0) -> float:

@@ -145,9 +145,11 @@ def placements(sweep: Sweep, todo: list[int], workers: list[str], jit: str) -> d
 def run_cases(sweep: Sweep, folder: SweepFolder, todo: list[int], done: int, *, scheduler: str | None = None,
               workers: int | None = None, jit: str = "auto", progress: bool | None = None) -> RunInfo:
     """Compute cases ``todo`` on Dask, storing each record in ``folder`` as it arrives; ``done``
-    cases are already stored (the bar starts there). ``progress`` None: a bar on a terminal only."""
+    cases are already stored (the bar starts there). ``progress`` None: a bar on a terminal unless
+    the command is quiet (:mod:`slosh_ocp.output.progress`)."""
     from distributed import as_completed
-    from tqdm import tqdm
+
+    from ..output.progress import bar as progress_bar
 
     info = RunInfo(reused=done, scheduler=scheduler or "local")
     start = time.perf_counter()
@@ -165,8 +167,8 @@ def run_cases(sweep: Sweep, folder: SweepFolder, todo: list[int], done: int, *, 
             future = client.submit(run_case, context, i, sweep.plan.values[i], place.compile,
                                    key=f"slosh-case-{i}-{token}", pure=False, **pinned)
             futures[future] = i
-        bar = tqdm(total=len(sweep.plan), initial=done, unit="case", desc=f"sweep {sweep.task.name}",
-                   disable=None if progress is None else not progress, dynamic_ncols=True, smoothing=0.1)
+        bar = progress_bar(len(sweep.plan), f"sweep {sweep.task.name}", "case", show=progress, initial=done,
+                           smoothing=0.1)
         info.dashboard = getattr(client, "dashboard_link", None)
         if info.dashboard and not bar.disable:
             bar.write(f"sweep: {len(todo)} cases on {info.workers} workers; Dask dashboard {info.dashboard}")

@@ -58,6 +58,8 @@ def shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Scal
         run.iterations += failed.iterations
     lo = shortest_conceivable(sc, man)
     while best.tf - lo > BISECTION_TOLERANCE * best.tf:
+        if settings.progress is not None:  # the bracket (s) of the coming trial, for progress displays
+            settings.progress({"stage": "minimum-time bisection", "bracket_s": (lo, best.tf)})
         tf = 0.5 * (lo + best.tf)
         found = trial(tf, best.w)
         if found is None:

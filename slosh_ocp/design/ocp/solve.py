@@ -64,7 +64,8 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
 
     ``solver_options``: IPOPT options ({name: value}) for every solve, overriding ours;
     ``progress``: called with a dict (stage, iteration, objective, constraint violation, seconds)
-    after every IPOPT iteration. An ``"auto"`` end is resolved by :func:`resolve_end` (reported in
+    after every IPOPT iteration, and with {stage, bracket_s: (low, high)} before each minimum-time
+    bisection trial. An ``"auto"`` end is resolved by :func:`resolve_end` (reported in
     ``end`` and ``end_reason``).
 
     ``symmetry``: hold at zero, and drop from the NLP, the states and accelerations the guess

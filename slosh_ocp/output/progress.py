@@ -1,0 +1,109 @@
+"""Progress bars and verbosity: the one place the package decides what long work shows.
+
+Three levels, set once per command (``slosh-ocp --quiet`` / ``-v``, :func:`set_verbosity`):
+quiet (nothing but results, warnings and errors), normal (progress bars) and verbose (bars, plus
+the solvers' and compilers' own output). Bars (tqdm) go to standard error and only to a terminal:
+a file or a pipe gets none, so logs and ``--json`` output stay clean. The layers below ``output``
+do not import this module; they take a callback (``progress=``) that a command builds here.
+"""
+from __future__ import annotations
+
+import contextlib
+import sys
+from typing import Any, Iterable, Iterator
+
+#: Verbosity levels.
+QUIET, NORMAL, VERBOSE = 0, 1, 2
+_LEVEL = {"level": NORMAL}
+
+
+def set_verbosity(level: int) -> None:
+    """Set the level (:data:`QUIET`, :data:`NORMAL` or :data:`VERBOSE`) of this process."""
+    if level not in (QUIET, NORMAL, VERBOSE):
+        raise ValueError(f"verbosity {level!r}: must be {QUIET}, {NORMAL} or {VERBOSE}")
+    _LEVEL["level"] = level
+
+
+def verbosity() -> int:
+    return _LEVEL["level"]
+
+
+def verbose() -> bool:
+    """Whether the solvers' and compilers' own output is wanted (``-v``)."""
+    return _LEVEL["level"] >= VERBOSE
+
+
+def shown() -> bool:
+    """Whether bars are drawn: not quiet, and standard error is a terminal."""
+    stream = sys.stderr
+    return _LEVEL["level"] > QUIET and stream is not None and hasattr(stream, "isatty") and stream.isatty()
+
+
+def bar(total: float | None = None, desc: str = "", unit: str = "it", iterable: Iterable | None = None, *,
+        show: bool | None = None, **options: Any):
+    """A tqdm bar on standard error: ``total`` steps of ``unit`` (None: a counter with its rate),
+    described by ``desc``; ``iterable`` to wrap a loop; drawn when ``show`` (None: :func:`shown`).
+    ``options`` go to tqdm (``initial``, ``leave``, ...)."""
+    from tqdm import tqdm
+
+    return tqdm(iterable, total=total, desc=desc, unit=unit, disable=not (shown() if show is None else show),
+                file=sys.stderr, dynamic_ncols=True, **options)
+
+
+def tracked(iterable: Iterable, desc: str, unit: str = "case", total: int | None = None) -> Iterator:
+    """The items of ``iterable`` with a bar (a study's or a command's loop)."""
+    return iter(bar(total if total is not None else _length(iterable), desc, unit, iterable))
+
+
+def _length(iterable: Iterable) -> int | None:
+    try:
+        return len(iterable)  # type: ignore[arg-type]
+    except TypeError:
+        return None
+
+
+def note(text: str) -> None:
+    """One line of a tool's own output on standard error, with ``-v`` only."""
+    if verbose():
+        print(text, file=sys.stderr, flush=True)
+
+
+class SolverProgress:
+    """The ``progress`` callback of :func:`slosh_ocp.design.ocp.solve_maneuver` as a bar: IPOPT's
+    iterations counted per stage (the stage's name as the description, objective and constraint
+    violation after it), and each minimum-time bisection bracket (s) as it narrows."""
+
+    def __init__(self) -> None:
+        self.bar = bar(None, "ocp", "iter", leave=False)
+        self.stage: str | None = None
+        self.bracket = ""
+
+    def __call__(self, report: dict) -> None:
+        if self.bar.disable:
+            return
+        if "bracket_s" in report:
+            lo, hi = report["bracket_s"]
+            self.bracket = f"tf in [{lo:.4g}, {hi:.4g}] s"
+            return
+        if report["stage"] != self.stage:
+            self.stage = report["stage"]
+            self.bar.reset()
+            self.bar.set_description_str(f"ocp: {self.stage}" + (f" ({self.bracket})" if self.bracket else ""))
+        self.bar.set_postfix_str(f"objective {report['objective']:.6g}, violation "
+                                 f"{report['constraint_violation']:.1e}", refresh=False)
+        self.bar.update()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+@contextlib.contextmanager
+def solver_output() -> Iterator[None]:
+    """With ``-v``, what the solvers print on standard output (IPOPT's log, which CasADi writes
+    through Python's ``sys.stdout``) goes to standard error for the block, so standard output
+    keeps the command's own result (its JSON)."""
+    if not verbose():
+        yield
+        return
+    with contextlib.redirect_stdout(sys.stderr):
+        yield

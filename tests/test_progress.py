@@ -1,0 +1,91 @@
+"""Progress bars and verbosity: bars on a terminal's standard error only, none with ``--quiet`` or
+into a file or pipe; ``-v`` shows the solvers' and compilers' own output on standard error and
+leaves standard output to the command's result."""
+from __future__ import annotations
+
+import io
+import json
+import sys
+
+import pytest
+
+from slosh_ocp.cli import main
+from slosh_ocp.output import progress
+
+from conftest import needs_cc, write_config
+
+
+class Terminal(io.StringIO):
+    """A standard error that says it is a terminal (what tqdm and the package check)."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.fixture
+def one_tank(tmp_path) -> str:
+    return write_config(tmp_path, modes=2, meniscus="flat")
+
+
+@pytest.fixture
+def terminal(monkeypatch):
+    """``terminal()`` in a test: standard error becomes a fresh :class:`Terminal` (patched in the
+    test's body: pytest re-installs its own capture when the test starts)."""
+    def attach() -> Terminal:
+        stream = Terminal()
+        monkeypatch.setattr(sys, "stderr", stream)
+        return stream
+
+    return attach
+
+
+def _ocp(one_tank: str, out) -> list[str]:
+    return ["ocp", one_tank, "--maneuver", "dv", "--amount", "0.02", "--tf", "15", "--out", str(out)]
+
+
+def test_ocp_shows_iterations_on_a_terminal_and_nothing_when_quiet(one_tank, tmp_path, capsys, terminal):
+    stream = terminal()
+    assert main(_ocp(one_tank, tmp_path / "a")) == 0
+    shown = stream.getvalue()
+    assert "ocp: a maneuver" in shown and "iter" in shown and "objective" in shown
+    stream = terminal()
+    assert main([*_ocp(one_tank, tmp_path / "b"), "--quiet"]) == 0
+    assert stream.getvalue() == ""
+    assert "wrote" in capsys.readouterr().out  # the result is still printed
+
+
+def test_verbose_shows_ipopt_on_standard_error_keeps_the_json_clean_and_a_pipe_gets_no_bar(one_tank, tmp_path,
+                                                                                            capfd):
+    assert main([*_ocp(one_tank, tmp_path / "a"), "-v", "--json"]) == 0
+    captured = capfd.readouterr()
+    assert "Ipopt" in captured.err and "inf_pr" in captured.err  # IPOPT's banner and iteration table
+    assert json.loads(captured.out)["schema"]["name"] == "slosh-ocp/ocp"  # stdout is the document alone
+    assert "ocp: a maneuver" not in captured.err and "iter/s" not in captured.err  # not a terminal: no bar
+
+
+def test_every_verb_accepts_quiet_and_verbose(tmp_path, capsys):
+    assert main(["models", "--quiet"]) == 0
+    assert main(["models", "-v", "--json"]) == 0
+    capsys.readouterr()
+    assert progress.verbosity() == progress.VERBOSE
+
+
+@needs_cc
+def test_codegen_build_shows_the_compile_and_verbose_its_commands(one_tank, tmp_path, capsys, terminal):
+    stream = terminal()
+    assert main(["codegen", one_tank, "--out", str(tmp_path / "c"), "--build", "-v"]) == 0
+    shown = stream.getvalue()
+    assert "compiling" in shown and "-std=c99" in shown  # the bar and, with -v, the compiler's command
+
+
+def test_a_bar_is_drawn_only_when_shown(terminal):
+    stream = terminal()
+    progress.set_verbosity(progress.NORMAL)
+    assert list(progress.tracked(range(3), "loop")) == [0, 1, 2]
+    assert "loop" in stream.getvalue()
+    progress.set_verbosity(progress.QUIET)
+    stream = terminal()
+    assert list(progress.tracked(range(3), "loop")) == [0, 1, 2] and stream.getvalue() == ""
+    progress.set_verbosity(progress.NORMAL)
+    with pytest.raises(ValueError):
+        progress.set_verbosity(7)
