@@ -33,7 +33,7 @@ import numpy as np
 import slosh_ocp as so
 from slosh_ocp.analysis.margins import MARGINAL, closed_loop_modes
 from slosh_ocp.model.variants import damped
-from slosh_ocp.output import files
+from slosh_ocp.output import files, progress
 
 MODELS = pathlib.Path(__file__).resolve().parents[1] / "models"
 FILLS = [("h2 = h1", "paper_two_tanks.toml"), ("h2 = 0.6 h1", "paper_two_tanks_h06.toml"),
@@ -55,7 +55,7 @@ def sweep(sc, lin, bandwidths: np.ndarray) -> dict:
     modes = first_modes(lin)
     rows = {m.tank: {"open_loop_hz": m.freq_hz, "open_loop_zeta": m.damping_ratio, "zeta": [], "rigid_loop_gain": []}
             for m in modes}
-    for bw in bandwidths:
+    for bw in progress.tracked(bandwidths, "attitude_control: bandwidths", "bandwidth"):
         pd = so.pid_design(sc, ["pitch"], bandwidth_hz=float(bw), damping=0.7)
         closed = closed_loop_modes(sc, pd, lin)
         kp, kd, J = pd.settings["kp"][0], pd.settings["kd"][0], pd.settings["rigid_inertia"][0]

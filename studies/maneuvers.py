@@ -48,7 +48,7 @@ from slosh_ocp.design.shaped import CLUSTER_SPAN, clustered, modes_along
 from slosh_ocp.errors import SolverError
 from slosh_ocp.model.config import SpacecraftConfig, load_config
 from slosh_ocp.model.spacecraft import Spacecraft
-from slosh_ocp.output import files
+from slosh_ocp.output import files, progress
 from slosh_ocp.sim import drivers
 
 MODELS = pathlib.Path(__file__).resolve().parents[1] / "models"
@@ -72,7 +72,7 @@ TOLERANCE = 0.05
 
 
 def log(message: str) -> None:
-    print(message, file=sys.stderr, flush=True)
+    progress.write(message)
 
 
 # --- designs ----------------------------------------------------------------------------------
@@ -194,7 +194,7 @@ def run_layouts(spacecraft: dict[str, Spacecraft], designs: dict[str, dict]) -> 
     """Every driver but the optimal one on every layout."""
     rows = []
     base = {"step": drivers.step(FMAX, PULSE, "x"), "linear-step": drivers.linear_step(FMAX, PULSE, RAMP, "x")}
-    for name, model, desc in LAYOUTS:
+    for name, model, desc in progress.tracked(LAYOUTS, "maneuvers: layouts", "layout"):
         sc = spacecraft[name]
         for dname in DRIVERS[:-1]:
             shaper = designs[name]["shapers"].get(dname)
@@ -234,7 +234,7 @@ def robustness(cfgs: dict[str, SpacecraftConfig], spacecraft: dict[str, Spacecra
     """Residual of shapers designed at scaled fill depths, applied to the true spacecraft."""
     step = drivers.step(FMAX, PULSE, "x")
     rows = []
-    for name in ROBUST_CASES:
+    for name in progress.tracked(ROBUST_CASES, "maneuvers: robustness", "case"):
         truth = x_modes(spacecraft[name])
         for k, factor in enumerate(factors):
             start = time.perf_counter()

@@ -62,6 +62,13 @@ def _length(iterable: Iterable) -> int | None:
         return None
 
 
+def write(text: str) -> None:
+    """One line of a loop's log on standard error, printed above any bar (which stays intact)."""
+    from tqdm import tqdm
+
+    tqdm.write(text, file=sys.stderr)
+
+
 def note(text: str) -> None:
     """One line of a tool's own output on standard error, with ``-v`` only."""
     if verbose():
