@@ -161,6 +161,9 @@ def _parser() -> argparse.ArgumentParser:
     cg.add_argument("--out", required=True, help="output folder for the C sources, Makefile and README")
     cg.add_argument("--steps", type=int, default=100, help="steps of the generated n-step propagator, default 100")
     cg.add_argument("--build", action="store_true", help="compile with cc into a shared library and load it back")
+    cg.add_argument("--controller", nargs="?", const=CONFIG_CONTROLLER, metavar="FILE.toml|TABLE",
+                    help="compile this controller in (default: the config's [controller] table, if any): a TOML file "
+                         "with one or an inline TOML table; the harness's --controller on flies it in the loop")
     cg.add_argument("--json", action="store_true", help="print what was generated (and built) as JSON")
     shp = command("shape", "input-shaped step or linear-step from the modal table, re-simulated", point,
                   verify_point)
@@ -700,7 +703,8 @@ def _run_codegen(args: argparse.Namespace) -> int:
 
     _check_out(args)
     sc = _spacecraft(args.config)
-    gen = generate_c(sc, args.out, args.steps, build=args.build, inputs=_inputs(args))
+    controller = _controller(sc, args.controller or (CONFIG_CONTROLLER if sc.config.controller else None))
+    gen = generate_c(sc, args.out, args.steps, build=args.build, inputs=_inputs(args), controller=controller)
     doc = _document(args, sc, codegen_document(sc, gen))
     text = f"wrote {args.out}: {', '.join(gen.files)}"
     if args.build:

@@ -123,6 +123,8 @@ def test_harness_reproduces_slosh_ocp_simulate(two_tank, tmp_path, options):
     (["--duration", "1", "--dt", "3"], "--dt"), (["--duration", "1", "--dt", "0.3"], "--dt"),
     (["--fmax", "ten"], "--fmax"), (["--driver", "linear-step", "--pulse", "1", "--ramp", "5"], "--ramp"),
     (["--colour", "red"], "--colour"),
+    (["--controller", "on"], "--controller"),  # generated without a controller
+    (["--controller", "maybe"], "--controller"),
 ])
 def test_harness_rejects_bad_options(two_tank, options, option):
     _, gen = two_tank

@@ -39,7 +39,9 @@ from ..errors import CodegenError, SimulationError
 from ..model.names import c_identifier
 from ..model.spacecraft import Spacecraft
 from ..output import files, progress
+from ..sim.control import Controller
 from ..sim.simulate import rk4_step, shadowed
+from .controller import closed_loop_source, controller_functions
 from .harness import harness_source, makefile_text, parameter_ranges, readme_text
 
 #: Strict flags of every build (the harness Makefile uses the same).
@@ -73,6 +75,7 @@ class Generated:
     #: (low, high) of the runtime parameters after m0 and J (fills, thrust), as declared.
     ranges: tuple[tuple[float, float], ...] = ()
     built: Built | None = None
+    controller: Controller | None = None  #: compiled in (:mod:`slosh_ocp.codegen.controller`)
 
     def random_parameters(self, rng: np.random.Generator) -> np.ndarray:
         """A random parameter vector: the body's within 10 % above nominal, the others uniform in their ranges."""
@@ -149,14 +152,17 @@ def strict_c(source: str) -> str:
 
 
 def generate_c(sc: Spacecraft, out_dir: str | os.PathLike, steps: int = 100, build: bool = False,
-               inputs: Iterable[str | os.PathLike] = ()) -> Generated:
+               inputs: Iterable[str | os.PathLike] = (), controller: Controller | None = None) -> Generated:
     """Write the C sources, headers, harness, Makefile and README into ``out_dir`` as one result
     set; with ``build`` also compile and load them (:func:`build_c`) before the set is published.
-    ``inputs``: files the run read (its config), which ``out_dir`` may not hold."""
+    ``inputs``: files the run read (its config), which ``out_dir`` may not hold; ``controller``:
+    compiled in, so the harness's ``--controller on`` flies the closed loop."""
     if not (isinstance(steps, int) and not isinstance(steps, bool) and 1 <= steps <= MAX_STEPS):
         raise SimulationError("generate_c", "steps", steps, f"must be an integer from 1 to {MAX_STEPS}")
     model = model_identifier(sc)
     funcs = functions(sc, model, steps)
+    if controller is not None:
+        funcs.update(controller_functions(sc, controller, model))
     _, low, high = parameter_ranges(sc)
     ranges = tuple(zip(low, high))
     jac = f"{model}_jac"
@@ -171,20 +177,21 @@ def generate_c(sc: Spacecraft, out_dir: str | os.PathLike, steps: int = 100, bui
             contents[f"{source}.h"] = pathlib.Path(tmp, f"{source}.h").read_text()
     contents.update({
         f"{model}_sizes.h": _sizes_header(funcs, sc, model, steps),
-        f"main_{model}.c": harness_source(sc, model),
+        f"main_{model}.c": harness_source(sc, model, closed_loop_source(controller, model)),
         "Makefile": makefile_text(model, CFLAGS),
-        "README.md": readme_text(sc, model, steps),
+        "README.md": readme_text(sc, model, steps, controller is not None),
     })
     out = pathlib.Path(out_dir).resolve()
     with files.result_folder(out, "codegen", inputs) as staging:
         for name, text in contents.items():
             files.write_text(staging / name, text)
-        staged = Generated(staging, model, funcs, sorted(contents), steps, sc.nominal_parameters, ranges)
+        staged = Generated(staging, model, funcs, sorted(contents), steps, sc.nominal_parameters, ranges,
+                           controller=controller)
         built = build_c(staged) if build else None
         names = sorted(p.name for p in staging.iterdir())
     if built is not None:
         built = Built(out / built.library.name, built.loaded, built.seconds)
-    return Generated(out, model, funcs, names, steps, sc.nominal_parameters, ranges, built)
+    return Generated(out, model, funcs, names, steps, sc.nominal_parameters, ranges, built, controller)
 
 
 def compiler() -> str | None:
@@ -275,6 +282,10 @@ def codegen_document(sc: Spacecraft, gen: Generated) -> dict[str, Any]:
         "runtime_parameters": sc.parameter_names,
         "baked_in": "tank radii, fills, positions, liquids, menisci and g (modal matrices)",
     }
+    if gen.controller is not None:
+        from ..output.documents import controller_document
+
+        doc["controller"] = controller_document(gen.controller)
     if built is not None:
         doc["build"] = {"library": str(built.library), "compiler": compiler(), "flags": list(CFLAGS),
                         "seconds": built.seconds, "round_trip_max_rel": check_round_trip(gen, built.loaded)}

@@ -16,6 +16,8 @@ from ..model.spacecraft import Spacecraft
 from .ctext import c_comment, c_string
 
 _PLACEHOLDER = re.compile(r"@([A-Z_]+)@")
+#: The harness's closed-loop part without a controller (:func:`slosh_ocp.codegen.controller.closed_loop_source`).
+NO_CONTROLLER = "#define HAS_CONTROLLER 0\n"
 
 
 def render(template: str, **values: str) -> str:
@@ -28,8 +30,9 @@ def render(template: str, **values: str) -> str:
     return _PLACEHOLDER.sub(lambda m: values[m.group(1)], text)
 
 
-def harness_source(sc: Spacecraft, model: str) -> str:
-    """C source of ``main_<model>.c`` for ``sc`` (``model`` the C prefix of its functions).
+def harness_source(sc: Spacecraft, model: str, control: str = NO_CONTROLLER) -> str:
+    """C source of ``main_<model>.c`` for ``sc`` (``model`` the C prefix of its functions;
+    ``control`` its closed-loop part).
 
     The CSV header is an array of column names, one string literal each, printed in a loop: one
     literal for the whole header would pass C99's 4095 characters with many tanks.
@@ -43,7 +46,7 @@ def harness_source(sc: Spacecraft, model: str) -> str:
                   COLUMNS=str(len(columns)), HEADER=table, P=params,
                   MISSION_COUNT=str(len(names)), MISSION_NAMES=quoted + ", NULL" if names else "NULL",
                   MISSION_LOW=", ".join([*map(repr, low), "0.0"]), MISSION_HIGH=", ".join([*map(repr, high), "0.0"]),
-                  THRUST_NAME=sc.mission.thrust_name if sc.mission else "thrust")
+                  THRUST_NAME=sc.mission.thrust_name if sc.mission else "thrust", CONTROL=control)
 
 
 def parameter_ranges(sc: Spacecraft) -> tuple[list[str], list[float], list[float]]:
@@ -60,7 +63,7 @@ def makefile_text(model: str, cflags: tuple[str, ...]) -> str:
     return render("Makefile.in", MODEL=model, CFLAGS=" ".join(cflags))
 
 
-def readme_text(sc: Spacecraft, model: str, steps: int) -> str:
+def readme_text(sc: Spacecraft, model: str, steps: int, controller: bool = False) -> str:
     """The README of the generated folder: functions, sizes, states, parameters, the harness."""
     parameters = ", ".join(f"{n} = {v:g}" for n, v in zip(sc.parameter_names, sc.nominal_parameters))
     names, low, high = parameter_ranges(sc)
@@ -77,6 +80,9 @@ def readme_text(sc: Spacecraft, model: str, steps: int) -> str:
                  "matrices through quadratures and a Young–Laplace solve); declare `fill_range` or `thrust.range` "
                  "in the file to make them runtime parameters instead of regenerating.")
         harness = "This model has no mission parameters (no `fill_range`, no `thrust.range`)."
+    if controller:
+        harness += (f" A controller is compiled in (`{model}_control`): `--controller on` flies it in the loop, as "
+                    "`slosh-ocp simulate --controller` does; `--controller off` (the default) is the open loop.")
     return render("README.md.in", NAME=sc.config.name, SOURCE=str(sc.config.source), MODEL=model,
                   MACRO=model.upper(), NX=str(sc.nx), NP=str(len(sc.parameter_names)), NY=str(len(sc.output_names)),
                   STEPS=str(steps), STATES=", ".join(sc.state_names), PARAMETERS=parameters, BAKED=baked,

@@ -29,10 +29,11 @@ def _symbolic(ctrl: Controller) -> type:
     return ca.SX if ctrl.law.is_a("SXFunction") and ctrl.rate.is_a("SXFunction") else ca.MX
 
 
-def closed_loop_rhs(sc: Spacecraft, ctrl: Controller) -> ca.Function:
+def closed_loop_rhs(sc: Spacecraft, ctrl: Controller, symbolic: type | None = None) -> ca.Function:
     """``closed_rhs(z, t, u, p) -> dz/dt`` with ``z = [x, xc]``: the spacecraft under ``u + u_c``
-    and the controller states (continuous controllers)."""
-    S = _symbolic(ctrl)
+    and the controller states (continuous controllers); ``symbolic`` SX or MX (default: SX for
+    an SX law)."""
+    S = symbolic or _symbolic(ctrl)
     z, t, u, p = S.sym("z", sc.nx + ctrl.nc), S.sym("t"), S.sym("u", 6), S.sym("p", len(sc.parameter_names))
     x, xc = z[:sc.nx], z[sc.nx:]
     dz = ca.vertcat(sc.dynamics(x, u + ctrl.command(t, x, xc), p), ctrl.rate(t, x, xc))
@@ -40,11 +41,14 @@ def closed_loop_rhs(sc: Spacecraft, ctrl: Controller) -> ca.Function:
 
 
 @lru_cache(maxsize=8)
-def closed_loop_step(sc: Spacecraft, ctrl: Controller) -> ca.Function:
-    """``closed_rk4(z, t, u0, um, u1, p, dt) -> z_next``: one RK4 step of the continuous closed
-    loop from time ``t`` (s), then the MRP shadow switch."""
-    f = closed_loop_rhs(sc, ctrl)
-    S = _symbolic(ctrl)
+def closed_loop_step(sc: Spacecraft, ctrl: Controller, symbolic: type | None = None,
+                     name: str = "closed_rk4") -> ca.Function:
+    """``name(z, t, u0, um, u1, p, dt) -> z_next``: one RK4 step of the continuous closed loop
+    from time ``t`` (s), then the MRP shadow switch. ``symbolic`` MX calls the right-hand side
+    four times (compact generated C); SX (the default for an SX law) inlines it (fast in the
+    virtual machine)."""
+    S = symbolic or _symbolic(ctrl)
+    f = closed_loop_rhs(sc, ctrl, S)
     z, t, dt = S.sym("z", f.size1_in(0)), S.sym("t"), S.sym("dt")
     u0, um, u1 = (S.sym(n, 6) for n in ("u0", "um", "u1"))
     p = S.sym("p", f.size1_in(3))
@@ -55,7 +59,7 @@ def closed_loop_step(sc: Spacecraft, ctrl: Controller) -> ca.Function:
     zn = z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     zn = ca.vertcat(zn[:6], mrp_shadow(zn[6:9]), zn[9:])
     options = {"cse": True} if S is ca.SX else {}
-    return ca.Function("closed_rk4", [z, t, u0, um, u1, p, dt], [zn], ["z", "t", "u0", "um", "u1", "p", "dt"],
+    return ca.Function(name, [z, t, u0, um, u1, p, dt], [zn], ["z", "t", "u0", "um", "u1", "p", "dt"],
                        ["z_next"], options)
 
 
