@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import subprocess
 
+import jsonschema
 import numpy as np
 import pytest
 
@@ -16,6 +17,7 @@ from slosh_ocp.errors import CodegenError
 from slosh_ocp.model.config import load_config
 from slosh_ocp.model.names import INERTIAL_COLUMNS
 from slosh_ocp.model.spacecraft import Spacecraft
+from slosh_ocp.output.documents import schema_path
 from slosh_ocp.sim.control import from_function
 
 from conftest import MODELS, needs_cc, write_config
@@ -35,6 +37,7 @@ def _harness_equals_simulate(config: str, controller: str, options: list[str], t
     out = tmp_path / "gen"
     assert main(["codegen", config, "--out", str(out), "--controller", controller, "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
+    jsonschema.Draft202012Validator(json.loads(schema_path("codegen").read_text())).validate(doc)
     assert doc["controller"]["type"] in ("pid", "lqr") and any(name.endswith("_control") for name in doc["functions"])
     make = subprocess.run(["make", "-C", str(out)], capture_output=True, text=True)
     assert make.returncode == 0 and make.stderr == "", make.stderr  # strict flags: not even a warning
