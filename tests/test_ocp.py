@@ -7,6 +7,7 @@ import pytest
 
 from slosh_ocp.design.collocation import Objective, Scales
 from slosh_ocp.design.ocp import Maneuver, solve_maneuver
+from slosh_ocp.design.ocp.min_time import BISECTION_TOLERANCE
 from slosh_ocp.design.ocp.problem import reachable_rows
 from slosh_ocp.design.shaping import zvd
 from slosh_ocp.design.verify import verify
@@ -52,9 +53,16 @@ def test_bisection_on_tf_finds_the_same_minimum_time(single, minimum_time, monke
     """Second method for minimum time: bisection on fixed-time feasibility, then the polish, gives
     the direct free-time solve's tf."""
     monkeypatch.setattr("slosh_ocp.design.ocp.min_time.DIRECT_MAX_ITER", 1)  # the direct free-time solve gives up
-    bisected = solve_maneuver(single[0], Maneuver("dv", "x", 0.05, 10.0, None))
+    reports = []
+    bisected = solve_maneuver(single[0], Maneuver("dv", "x", 0.05, 10.0, None), progress=reports.append)
     assert bisected.guess.startswith("bisection on tf, polished")
     assert bisected.tf == pytest.approx(minimum_time.tf, rel=1e-6)
+    # The progress hook saw every bisection bracket, each half the one before, around the answer.
+    brackets = [r["bracket_s"] for r in reports if "bracket_s" in r]
+    assert len(brackets) >= 3 and any("iteration" in r for r in reports)
+    for (lo, hi), (lo2, hi2) in zip(brackets, brackets[1:]):
+        assert lo <= lo2 and hi2 <= hi and hi2 - lo2 == pytest.approx(0.5 * (hi - lo), rel=1e-9)
+    assert brackets[-1][0] * (1 - BISECTION_TOLERANCE) <= bisected.tf <= brackets[-1][1] * (1 + 1e-6)
     assert minimum_time.guess.startswith("free time directly")
 
 

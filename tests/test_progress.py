@@ -89,3 +89,14 @@ def test_a_bar_is_drawn_only_when_shown(terminal):
     progress.set_verbosity(progress.NORMAL)
     with pytest.raises(ValueError):
         progress.set_verbosity(7)
+
+
+def test_solver_progress_names_the_stage_and_the_bisection_bracket(terminal):
+    stream = terminal()
+    progress.set_verbosity(progress.NORMAL)
+    bar = progress.SolverProgress()
+    bar({"stage": "minimum-time bisection", "bracket_s": (9.5, 12.0)})
+    bar({"stage": "a fixed-time trial at 10.75 s", "iteration": 0, "objective": 1.5, "constraint_violation": 1e-3,
+         "seconds": 0.1})
+    bar.close()
+    assert "ocp: a fixed-time trial at 10.75 s (tf in [9.5, 12] s)" in stream.getvalue()
