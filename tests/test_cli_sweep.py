@@ -218,8 +218,10 @@ def test_a_fill_sweep_of_a_parametric_model_shares_it_and_equals_the_single_comm
 
 def test_closed_loop_rows_equal_simulate_with_the_controller(tmp_path, small_two_tanks, scheduler, capsys):
     """A grid over the config's own [controller] (sampled PD with a torque limit) and a fill: each
-    row is ``simulate CASE --controller`` on the case's file, and the loop holds the attitude the
-    open loop loses."""
+    row is ``simulate CASE --controller`` on the case's file (the command for the first, its library
+    call for the others), and the loop holds the attitude the open loop loses."""
+    from slosh_ocp.analysis.configured import build_controller
+
     base = tmp_path / "controlled.toml"
     base.write_text(small_two_tanks.read_text() + '\n[controller]\ntype = "pd"\naxes = ["roll", "pitch", "yaw"]\n'
                     'bandwidth_hz = 0.02\nsample_time = 0.1\ntorque_limit = 5.0\n')
@@ -233,18 +235,21 @@ def test_closed_loop_rows_equal_simulate_with_the_controller(tmp_path, small_two
     fields = ["controller.bandwidth_hz", "tanks.t2.fill_depth"]
     for k, row in enumerate(rows):
         case = _case_file(tmp_path, base, row, fields, f"case{k}")
-        single = tmp_path / f"single{k}"
-        assert main(["simulate", case, *run, "--controller", "--out", str(single)]) == 0
-        _assert_row_is_the_run(row, _timeseries(single / "timeseries.csv"), 5.0)
-    open_loop = tmp_path / "open"
-    assert main(["sweep", str(base), "--task", "simulate", *run, "--out", str(open_loop),
-                 "--scheduler", scheduler]) == 0
-    capsys.readouterr()
-    (free,) = _table(open_loop)
+        if k == 0:
+            assert main(["simulate", case, *run, "--controller", "--out", str(tmp_path / "single")]) == 0
+            columns = _timeseries(tmp_path / "single" / "timeseries.csv")
+        else:
+            sc = Spacecraft(load_config(case))
+            traj = simulate(sc, step(10.0, 5.0, "x"), 12.0, 0.02, controller=build_controller(sc, sc.config.controller))
+            columns = {"t": traj.t, **{n: traj.output(n) for n in traj.output_names},
+                       **{n: traj.state(n) for n in ("wx", "wy", "wz")}}
+        _assert_row_is_the_run(row, columns, 5.0)
+    free = simulate(Spacecraft(load_config(base)), step(10.0, 5.0, "x"), 12.0, 0.02)  # open loop, t2 at 0.4164 m
+    free_angle = 4 * np.arctan(np.linalg.norm(free.x[:, 6:9], axis=1))
     slow, fast = sorted((row for row in rows if row["tanks.t2.fill_depth"] == 0.4164),
                         key=lambda row: row["controller.bandwidth_hz"])
-    assert fast["attitude_max_rad"] < slow["attitude_max_rad"] < free["attitude_max_rad"]  # the gains varied
-    assert fast["attitude_final_rad"] < 0.1 * free["attitude_final_rad"]
+    assert fast["attitude_max_rad"] < slow["attitude_max_rad"] < free_angle.max()  # the gains varied
+    assert fast["attitude_final_rad"] < 0.1 * free_angle[-1]
 
 
 def test_margins_rows_equal_the_margins_command(tmp_path, small_two_tanks, scheduler, capsys):
