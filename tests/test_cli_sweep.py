@@ -314,6 +314,7 @@ def test_bad_fields_and_specs_exit_2_before_anything_runs(tmp_path, small_two_ta
         (["--task", "simulate", "--jit", "always"], "--jit = 'always'"),
         (["--task", "simulate", "--workers", "0"], "--workers = 0"),
         (["--task", "margins", "--controller", "no_such_controller.toml"], "cannot read file"),
+        (["--task", "simulate", "--controller", "{type = \"pd\"}"], "bandwidth_hz"),
         (["--task", "simulate", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"], "--workers = 1: sizes"),
     ]
     for args, says in cases:

@@ -82,3 +82,12 @@ def test_a_python_callable_cannot_be_generated(tmp_path):
     sc = Spacecraft(load_config(write_config(tmp_path, modes=1, meniscus="flat")))
     with pytest.raises(CodegenError, match="Python callable"):
         controller_functions(sc, from_function(lambda t, y: np.zeros(6), sc.nx), "m")
+
+
+def test_codegen_controller_flag_without_a_table_is_refused_before_writing(tmp_path, capsys):
+    config = write_config(tmp_path, modes=1, meniscus="flat")
+    out = tmp_path / "gen"
+    assert main(["codegen", config, "--out", str(out), "--controller"]) == 2
+    err = capsys.readouterr().err
+    assert "--controller" in err and "[controller]" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
