@@ -47,20 +47,28 @@ def test_ocp_shows_iterations_on_a_terminal_and_nothing_when_quiet(one_tank, tmp
     stream = terminal()
     assert main(_ocp(one_tank, tmp_path / "a")) == 0
     shown = stream.getvalue()
-    assert "ocp: a maneuver" in shown and "iter" in shown and "objective" in shown
+    assert "ocp: a maneuver" in shown and "iter" in shown and "objective" in shown  # the bar, per stage
     stream = terminal()
     assert main([*_ocp(one_tank, tmp_path / "b"), "--quiet"]) == 0
     assert stream.getvalue() == ""
     assert "wrote" in capsys.readouterr().out  # the result is still printed
 
 
-def test_verbose_shows_ipopt_on_standard_error_keeps_the_json_clean_and_a_pipe_gets_no_bar(one_tank, tmp_path,
-                                                                                            capfd):
+def test_verbose_shows_ipopt_on_standard_error_and_keeps_the_json_clean(one_tank, tmp_path, capfd):
     assert main([*_ocp(one_tank, tmp_path / "a"), "-v", "--json"]) == 0
     captured = capfd.readouterr()
     assert "Ipopt" in captured.err and "inf_pr" in captured.err  # IPOPT's banner and iteration table
-    assert json.loads(captured.out)["schema"]["name"] == "slosh-ocp/ocp"  # stdout is the document alone
-    assert "ocp: a maneuver" not in captured.err and "iter/s" not in captured.err  # not a terminal: no bar
+    out = captured.out
+    assert json.loads(out)["schema"]["name"] == "slosh-ocp/ocp" and "Ipopt" not in out  # stdout: the document
+    assert "ocp: a maneuver" not in captured.err  # not a terminal: no bar
+
+
+@needs_cc
+def test_no_bar_into_a_pipe_and_verbose_shows_the_compiler_commands(one_tank, tmp_path, capsys):
+    assert main(["codegen", one_tank, "--out", str(tmp_path / "c"), "--build", "-v"]) == 0
+    err = capsys.readouterr().err
+    assert "-std=c99" in err and "-shared" in err  # with -v: each compile and the link
+    assert "compiling" not in err and "file/s" not in err  # standard error is not a terminal: no bar
 
 
 def test_every_verb_accepts_quiet_and_verbose(tmp_path, capsys):
@@ -68,14 +76,6 @@ def test_every_verb_accepts_quiet_and_verbose(tmp_path, capsys):
     assert main(["models", "-v", "--json"]) == 0
     capsys.readouterr()
     assert progress.verbosity() == progress.VERBOSE
-
-
-@needs_cc
-def test_codegen_build_shows_the_compile_and_verbose_its_commands(one_tank, tmp_path, capsys, terminal):
-    stream = terminal()
-    assert main(["codegen", one_tank, "--out", str(tmp_path / "c"), "--build", "-v"]) == 0
-    shown = stream.getvalue()
-    assert "compiling" in shown and "-std=c99" in shown  # the bar and, with -v, the compiler's command
 
 
 def test_a_bar_is_drawn_only_when_shown(terminal):
@@ -100,3 +100,8 @@ def test_solver_progress_names_the_stage_and_the_bisection_bracket(terminal):
          "seconds": 0.1})
     bar.close()
     assert "ocp: a fixed-time trial at 10.75 s (tf in [9.5, 12] s)" in stream.getvalue()
+    progress.set_verbosity(progress.VERBOSE)  # IPOPT's own table is the progress: no bar over it
+    other = progress.bar(3, "other")
+    assert progress.SolverProgress().bar.disable and not other.disable
+    other.close()
+    progress.set_verbosity(progress.NORMAL)

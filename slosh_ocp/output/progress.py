@@ -78,10 +78,11 @@ def note(text: str) -> None:
 class SolverProgress:
     """The ``progress`` callback of :func:`slosh_ocp.design.ocp.solve_maneuver` as a bar: IPOPT's
     iterations counted per stage (the stage's name as the description, objective and constraint
-    violation after it), and each minimum-time bisection bracket (s) as it narrows."""
+    violation after it), and each minimum-time bisection bracket (s) as it narrows. With ``-v``
+    IPOPT's own iteration table is the progress, and no bar is drawn over it."""
 
     def __init__(self) -> None:
-        self.bar = bar(None, "ocp", "iter", leave=False)
+        self.bar = bar(None, "ocp", "iter", show=shown() and not verbose(), leave=False)
         self.stage: str | None = None
         self.bracket = ""
 
