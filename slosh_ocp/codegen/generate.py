@@ -30,7 +30,7 @@ import subprocess
 import tempfile
 import time
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Callable, Iterable
 
 import casadi as ca
 import numpy as np
@@ -38,9 +38,11 @@ import numpy as np
 from ..errors import CodegenError, SimulationError
 from ..model.names import c_identifier
 from ..model.spacecraft import Spacecraft
-from ..output import files
+from ..output import files, progress
 from ..sim.compiled import compiler
+from ..sim.control import Controller
 from ..sim.simulate import rk4_step, shadowed
+from .controller import closed_loop_source, controller_functions
 from .harness import harness_source, makefile_text, parameter_ranges, readme_text
 from .jacobians import generate, jacobian_files, renamed
 
@@ -80,6 +82,7 @@ class Generated:
     jacobian_sources: tuple[str, ...] = ()
     #: C names of the Jacobian functions (in :attr:`functions`).
     jacobian_functions: tuple[str, ...] = ()
+    controller: Controller | None = None  #: compiled in (:mod:`slosh_ocp.codegen.controller`)
 
     def random_parameters(self, rng: np.random.Generator) -> np.ndarray:
         """A random parameter vector: the body's within 10 % above nominal, the others uniform in their ranges."""
@@ -149,14 +152,17 @@ def strict_c(source: str) -> str:
 
 
 def generate_c(sc: Spacecraft, out_dir: str | os.PathLike, steps: int = 100, build: bool = False,
-               inputs: Iterable[str | os.PathLike] = ()) -> Generated:
+               inputs: Iterable[str | os.PathLike] = (), controller: Controller | None = None) -> Generated:
     """Write the C sources, headers, harness, Makefile and README into ``out_dir`` as one result
     set; with ``build`` also compile and load them (:func:`build_c`) before the set is published.
-    ``inputs``: files the run read (its config), which ``out_dir`` may not hold."""
+    ``inputs``: files the run read (its config), which ``out_dir`` may not hold; ``controller``:
+    compiled in, so the harness's ``--controller on`` flies the closed loop."""
     if not (isinstance(steps, int) and not isinstance(steps, bool) and 1 <= steps <= MAX_STEPS):
         raise SimulationError("generate_c", "steps", steps, f"must be an integer from 1 to {MAX_STEPS}")
     model = model_identifier(sc)
     funcs = functions(sc, model, steps)
+    if controller is not None:
+        funcs.update(controller_functions(sc, controller, model))
     _, low, high = parameter_ranges(sc)
     ranges = tuple(zip(low, high))
     c, h = generate(f"{model}_model", list(funcs.values()))
@@ -168,22 +174,22 @@ def generate_c(sc: Spacecraft, out_dir: str | os.PathLike, steps: int = 100, bui
     jac_sources = tuple(name[:-2] for name in jac_texts if name.endswith(".c"))
     contents.update({
         f"{model}_sizes.h": _sizes_header(funcs, sc, model, steps),
-        f"main_{model}.c": harness_source(sc, model),
+        f"main_{model}.c": harness_source(sc, model, closed_loop_source(controller, model)),
         "Makefile": makefile_text(model, CFLAGS),
-        "README.md": readme_text(sc, model, steps),
+        "README.md": readme_text(sc, model, steps, controller is not None),
     })
     out = pathlib.Path(out_dir).resolve()
     with files.result_folder(out, "codegen", inputs) as staging:
         for name, text in contents.items():
             files.write_text(staging / name, text)
         staged = Generated(staging, model, funcs, sorted(contents), steps, sc.nominal_parameters, ranges, None,
-                           jac_sources, tuple(jac_funcs))
+                           jac_sources, tuple(jac_funcs), controller)
         built = build_c(staged) if build else None
         names = sorted(p.name for p in staging.iterdir())
     if built is not None:
         built = Built(out / built.library.name, built.loaded, built.seconds, built.peak_rss_mb)
     return Generated(out, model, funcs, names, steps, sc.nominal_parameters, ranges, built, jac_sources,
-                     tuple(jac_funcs))
+                     tuple(jac_funcs), controller)
 
 
 def build_c(gen: Generated, jacobians: bool = True) -> Built:
@@ -200,9 +206,10 @@ def build_c(gen: Generated, jacobians: bool = True) -> Built:
     commands = [[cc, *CFLAGS, "-fPIC", "-c", "-o", str(out / f"{s}.o"), str(out / f"{s}.c")] for s in sources]
     peak = compile_all(commands, os.cpu_count() or 1)
     link = [cc, "-shared", "-o", str(lib), *(str(out / f"{source}.o") for source in sources), "-lm"]
-    proc = subprocess.run(link, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise CodegenError(f"{' '.join(link)} failed:\n{proc.stderr.strip()}")
+    with progress.bar(len(commands) + 1, f"compiling {gen.model}", "file") as bar:
+        peak = compile_all(commands, os.cpu_count() or 1, lambda cmd, err: _compiled(cmd, 0, err, bar))
+        proc = subprocess.run(link, capture_output=True, text=True)
+        _compiled(link, proc.returncode, proc.stderr, bar)
     seconds = time.perf_counter() - start
     for source in sources:
         (out / f"{source}.o").unlink()
@@ -211,9 +218,11 @@ def build_c(gen: Generated, jacobians: bool = True) -> Built:
     return Built(lib, loaded, seconds, peak)
 
 
-def compile_all(commands: list[list[str]], jobs: int) -> float:
-    """Run the compiler ``commands``, at most ``jobs`` at a time; the largest peak resident memory
-    of one compiler process (MB, from ``wait4``). Raises :class:`CodegenError` on a failure."""
+def compile_all(commands: list[list[str]], jobs: int,
+                on_success: Callable[[list[str], str], None] | None = None) -> float:
+    """Run the compiler ``commands``, at most ``jobs`` at a time, calling ``on_success(command, messages)``
+    after each success; the largest peak resident memory of one compiler process (MB, from
+    ``wait4``). Raises :class:`CodegenError` on a failure."""
     waiting, running, peak = list(commands), [], 0.0
     try:
         while waiting or running:
@@ -231,15 +240,27 @@ def compile_all(commands: list[list[str]], jobs: int) -> float:
                 proc.returncode = os.waitstatus_to_exitcode(status)
                 peak = max(peak, usage.ru_maxrss / 1024.0)  # kB on Linux
                 err.seek(0)
-                if proc.returncode != 0:
-                    raise CodegenError(f"{' '.join(cmd)} failed:\n{err.read().strip()}")
+                messages = err.read()
                 err.close()
+                if proc.returncode != 0:
+                    raise CodegenError(f"{' '.join(cmd)} failed:\n{messages.strip()}")
+                if on_success is not None:
+                    on_success(cmd, messages)
     finally:
         for _, proc, err in running:
             proc.kill()
             proc.wait()
             err.close()
     return peak
+
+
+def _compiled(cmd: list[str], status: int, err: str, bar) -> None:
+    """One compiler run done: its command and messages with ``-v``, a step of ``bar``; a failure
+    is a :class:`CodegenError` with its messages."""
+    progress.note(" ".join(cmd) + (f"\n{err.strip()}" if err.strip() else ""))
+    if status != 0:
+        raise CodegenError(f"{' '.join(cmd)} failed:\n{err.strip()}")
+    bar.update()
 
 
 def check_round_trip(gen: Generated, loaded: dict[str, ca.Function], samples: int = 10, seed: int = 0) -> float:
@@ -286,6 +307,10 @@ def codegen_document(sc: Spacecraft, gen: Generated) -> dict[str, Any]:
         "runtime_parameters": sc.parameter_names,
         "baked_in": "tank radii, fills, positions, liquids, menisci and g (modal matrices)",
     }
+    if gen.controller is not None:
+        from ..output.documents import controller_document
+
+        doc["controller"] = controller_document(gen.controller)
     if built is not None:
         doc["build"] = {"library": str(built.library), "compiler": compiler(), "flags": list(CFLAGS),
                         "seconds": built.seconds, "peak_compiler_memory_mb": built.peak_rss_mb,
