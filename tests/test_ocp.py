@@ -50,12 +50,13 @@ def test_optimal_dv_is_achieved_slosh_free_and_not_slower_than_zvd(single, minim
 
 def test_bisection_on_tf_finds_the_same_minimum_time(single, minimum_time, monkeypatch):
     """Second method for minimum time: bisection on fixed-time feasibility, then the polish, gives
-    the direct free-time solve's tf."""
+    the tf of the free-time solve from the linearised minimum (on the same mesh)."""
+    assert minimum_time.guess.startswith("free time from the linearised problem's global minimum")
+    monkeypatch.setattr("slosh_ocp.design.ocp.solve.LINEAR_AGREEMENT", -1.0)  # the linearised start is refused
     monkeypatch.setattr("slosh_ocp.design.ocp.min_time.DIRECT_MAX_ITER", 1)  # the direct free-time solve gives up
-    bisected = solve_maneuver(single[0], Maneuver("dv", "x", 0.05, 10.0, None))
+    bisected = solve_maneuver(single[0], Maneuver("dv", "x", 0.05, 10.0, None), intervals=minimum_time.intervals)
     assert bisected.guess.startswith("bisection on tf, polished")
     assert bisected.tf == pytest.approx(minimum_time.tf, rel=1e-6)
-    assert minimum_time.guess.startswith("free time directly")
 
 
 @pytest.mark.parametrize("tf", [20.0, None], ids=["fixed-time", "minimum-time"])

@@ -4,7 +4,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import casadi as ca
 import numpy as np
 import scipy.linalg
 
@@ -14,7 +13,7 @@ from ...sim.drivers import Driver, combine, step
 from ...sim.simulate import simulate_rk4
 from ..collocation import ACCEL_STATES, Idle, Scales
 from ..shaping import zvd
-from .problem import Maneuver, axis_inertia, controllability_gramian, end_condition_map, first_mode
+from .problem import Maneuver, at_rest_jacobian, axis_inertia, controllability_gramian, end_condition_map, first_mode
 
 #: Newton corrections of the minimum-energy guess's aim on the nonlinear model.
 CORRECTIONS = 2
@@ -55,26 +54,23 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
     nonlinear model, so IPOPT starts next to its answer.
     """
     A, b, gramian = controllability_gramian(sc, man, tf)
-    n = A.shape[0]
-    channels, bounds = list(man.channels), man.bounds
+    channels = list(man.channels)
     end_map, d = end_condition_map(sc, dataclasses.replace(man, end="slosh-free"), tf)
-    x = ca.SX.sym("x", n)
-    C = np.array(ca.Function("C", [x], [ca.jacobian(end_map(x), x)])(sc.rest_state()))
+    C = at_rest_jacobian(sc, end_map)
     reach = C.T @ np.linalg.pinv(C @ gramian @ C.T, rcond=1e-12)  # C^T nu = reach @ target
     step_back = scipy.linalg.expm(A.T * tf / intervals)
-    t = tf / intervals * np.arange(intervals + 1)
 
     def driver(target: np.ndarray) -> Driver | None:
         """The input aimed at ``target``; None if it is not finite or exceeds the bound."""
         y = reach @ target
-        values = np.zeros((intervals + 2, 6))
+        inputs = np.zeros((intervals + 1, len(channels)))  # over the bounds
         with np.errstate(over="ignore", invalid="ignore"):
             for k in range(intervals, -1, -1):  # u(t_k) = S b^T exp(A^T (tf - t_k)) C^T nu
-                values[k, channels] = bounds * (b.T @ y)
+                inputs[k] = b.T @ y
                 y = step_back @ y
-        if not np.all(np.isfinite(values)) or np.any(np.abs(values[:, channels]) > 0.95 * bounds):
+        if not np.all(np.isfinite(inputs)) or np.any(np.abs(inputs) > 0.95):
             return None
-        return Driver("minimum-energy", np.append(t, t[-1]), values)
+        return node_driver("minimum-energy", man, tf, inputs)
 
     target = d.copy()
     for _ in range(CORRECTIONS):  # aim off by the nonlinear model's miss
@@ -84,6 +80,16 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
         end = simulate_rk4(sc, guess, tf, tf / (2 * intervals)).x[-1]
         target -= np.array(end_map(end)).ravel() - d
     return driver(target)
+
+
+def node_driver(name: str, man: Maneuver, tf: float, inputs: np.ndarray) -> Driver:
+    """The maneuver's inputs given over their bounds at the K + 1 equally spaced nodes of [0, ``tf``]
+    (``inputs`` (K + 1, m)), linear in between, dropping to zero at ``tf`` (s)."""
+    K = inputs.shape[0] - 1
+    t = tf / K * np.arange(K + 1)
+    values = np.zeros((K + 2, 6))
+    values[:-1, list(man.channels)] = man.bounds * inputs
+    return Driver(name, np.append(t, t[-1]), values)
 
 
 def _scale(values: np.ndarray, groups: list[list[int]]) -> np.ndarray:

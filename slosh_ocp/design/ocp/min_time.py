@@ -37,7 +37,7 @@ def shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Scal
     def trial(tf: float, start: np.ndarray) -> Run | None:
         try:
             w, objective, stats = collocate(sc, dataclasses.replace(fixed, tf=tf), K, tf, scales, idle, start,
-                                            BISECTION_MAX_ITER, True, f"a fixed-time trial at {tf:.4g} s", settings)
+                                            BISECTION_MAX_ITER, "near", f"a fixed-time trial at {tf:.4g} s", settings)
         except SolverError as failed:
             run.iterations += failed.iterations
             return None
@@ -47,7 +47,7 @@ def shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Scal
     best, prefix = run, ""
     try:
         w, objective, stats = collocate(sc, man, K, run.tf, scales, idle, np.append(run.w, 1.0),
-                                        min(max_iter, DIRECT_MAX_ITER), False, "a minimum-time maneuver", settings)
+                                        min(max_iter, DIRECT_MAX_ITER), "far", "a minimum-time maneuver", settings)
         run.add(stats)
         direct = Run(w[:-1], run.tf * w[-1], objective, stats, run.iterations, run.timings, "free time directly")
         shorter = trial(direct.tf * (1.0 - PROBE), direct.w)
@@ -65,7 +65,7 @@ def shorten(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, scales: Scal
         else:
             best = found
     try:
-        w, objective, stats = collocate(sc, man, K, best.tf, scales, idle, np.append(best.w, 1.0), max_iter, True,
+        w, objective, stats = collocate(sc, man, K, best.tf, scales, idle, np.append(best.w, 1.0), max_iter, "near",
                                         "a minimum-time maneuver (polish)", settings)
     except SolverError as failed:
         energy, weights = end_energy(sc, best.w, K, scales), man.weights

@@ -24,6 +24,16 @@ CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: IPOPT to a different local optimum; they are for the bisection's trials and its polish.
 NEAR_START_IPOPT = {"ipopt.mu_init": 1e-4, "ipopt.perturb_always_cd": "yes",
                     "ipopt.watchdog_shortened_iter_trigger": 3}
+#: IPOPT options for the free-time solve from the linearised problem's minimum-time input, which
+#: sits on its bounds next to the answer: besides the near-start options, the barrier parameter
+#: starts at 1e-6, the start is pushed only 1e-6 inside its bounds, and the barrier parameter is
+#: adaptive. On the two-tank benchmark at K = 200: 16 iterations with the near-start options alone,
+#: 4 with these (``benchmarks/speed_maneuvers.py``).
+LINEAR_START_IPOPT = {**NEAR_START_IPOPT, "ipopt.mu_init": 1e-6, "ipopt.bound_push": 1e-6,
+                      "ipopt.bound_frac": 1e-6, "ipopt.mu_strategy": "adaptive"}
+#: How each kind of start is solved: far from the answer (IPOPT's defaults), near it, or from the
+#: linearised minimum-time input.
+START_IPOPT = {"far": {}, "near": NEAR_START_IPOPT, "linear": LINEAR_START_IPOPT}
 #: IPOPT options of every solve. MUMPS with the METIS fill-reducing ordering: its default choice
 #: (``mumps_pivot_order`` 7, automatic) spent 31 s of CPU in the 5 KKT factorisations of the
 #: four-tank fixed-time maneuver at K = 80, METIS 2.7 s, for the same iterates.
@@ -113,13 +123,12 @@ def _bounds(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales,
 
 
 def collocate(sc: Spacecraft, man: Maneuver, K: int, tf_ref: float, scales: Scales, idle: Idle,
-               w0: np.ndarray, max_iter: int, near: bool, stage: str,
+               w0: np.ndarray, max_iter: int, start: str, stage: str,
                settings: SolverSettings = SolverSettings()) -> tuple[np.ndarray, float, dict]:
     """One IPOPT solve of the transcription from ``w0``: (w, objective in seconds, IPOPT's stats).
-    ``near``: the start is next to the answer, so the barrier parameter starts small."""
-    options = dict(BASE_IPOPT, **{"ipopt.max_iter": max_iter})
-    if near:  # measured on the two-tank benchmark, K = 200: 17 -> 10 iterations, 24 -> 11 factorisations
-        options.update(NEAR_START_IPOPT)
+    ``start``: a key of :data:`START_IPOPT`, how close ``w0`` is to the answer (near: the barrier
+    parameter starts small; measured on the two-tank benchmark at K = 200, 17 -> 10 iterations)."""
+    options = dict(BASE_IPOPT, **{"ipopt.max_iter": max_iter}, **START_IPOPT[start])
     options.update({f"ipopt.{key}": value for key, value in settings.options.items()})
     report = settings.progress
     scale = tf_ref if man.tf is None else 1.0  # the free-time objective is divided by tf_ref

@@ -320,10 +320,11 @@ def resolve_end(sc: Spacecraft, man: Maneuver, tf: float, guess: np.ndarray) -> 
     return "reachable", f"the inputs reach {U_r.shape[1]} of {total} slosh modes at first order; {how}"
 
 
-def end_condition_map(sc: Spacecraft, man: Maneuver, tf_ref: float) -> tuple[ca.Function, np.ndarray]:
+def end_condition_map(sc: Spacecraft, man: Maneuver, tf_ref: float,
+                      scales: Scales | None = None) -> tuple[ca.Function, np.ndarray]:
     """Every end condition of the maneuver as one map ``e(x(tf)) = d``: the fixed states, then the
-    terminal condition."""
-    fixed, terminal = end_conditions(sc, man), terminal_condition(sc, man, tf_ref)
+    terminal condition (``scales`` needed for a reachable end)."""
+    fixed, terminal = end_conditions(sc, man), terminal_condition(sc, man, tf_ref, scales)
     x = ca.SX.sym("x", sc.nx)
     rows = sorted(fixed)
     parts, d = [x[rows]], [fixed[i] for i in rows]
@@ -331,6 +332,12 @@ def end_condition_map(sc: Spacecraft, man: Maneuver, tf_ref: float) -> tuple[ca.
         parts.append(terminal.function(x))
         d += terminal.target.tolist()
     return ca.Function("end", [x], [ca.vertcat(*parts)]), np.array(d)
+
+
+def at_rest_jacobian(sc: Spacecraft, end_map: ca.Function) -> np.ndarray:
+    """C = de/dx of an end map ``e(x)`` (:func:`end_condition_map`) at rest: its linearisation."""
+    x = ca.SX.sym("x", sc.nx)
+    return np.array(ca.Function("C", [x], [ca.jacobian(end_map(x), x)])(sc.rest_state()))
 
 
 def shortest_conceivable(sc: Spacecraft, man: Maneuver) -> float:

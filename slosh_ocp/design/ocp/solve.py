@@ -12,8 +12,9 @@ from ...errors import SolverError
 from ...model.spacecraft import Spacecraft
 from ...sim.drivers import Driver
 from ..collocation import Idle, Mesh, Objective, Scales
-from .guess import guess_driver, initial_point, minimum_energy_driver
-from .min_time import shorten
+from .guess import guess_driver, initial_point, minimum_energy_driver, node_driver
+from .linearised import linear_minimum_time
+from .min_time import DIRECT_MAX_ITER, shorten
 from .nlp import Run, SolverSettings, collocate
 from .problem import Maneuver, check_mesh, intervals_needed, resolve_end
 
@@ -73,10 +74,11 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     accelerations, and it removes the structurally dependent end conditions on them.
 
     A fixed final time is solved from the minimum-energy input (or, above the bound, the shaped
-    driver). A free final time starts from the fixed-time problem at the shaped driver's duration
-    (least effort, the same end and energy price), then bisects on tf and polishes
-    (:func:`shorten`), all on one mesh sized for that first horizon, which leaves the answer more
-    intervals per period than the default.
+    driver). A free final time is solved from the linearised problem's global minimum time and
+    input (:func:`linear_minimum_time`, LPs), on the default mesh for that horizon, and accepted
+    when it is within :data:`LINEAR_AGREEMENT` of it. Otherwise it starts from the fixed-time
+    problem at the shaped driver's duration (least effort, the same end and energy price), then
+    bisects on tf and polishes (:func:`shorten`), all on one mesh sized for that first horizon.
     """
     start = time.perf_counter()
     settings = SolverSettings(dict(solver_options or {}), progress)
@@ -86,6 +88,11 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
             raise SolverError(
                 f"the horizon is too short: the largest impulse Fmax * tf = {man.umax * man.tf:.6g} N s is below "
                 f"the demanded (m0 + m_L) * dv = {needed:.6g} N s", "Infeasible (impulse bound)")
+    spent = 0
+    if man.tf is None:
+        found, spent = _from_linear_minimum(sc, man, intervals, max_iter, symmetry, settings)
+        if found is not None:
+            return _solution(sc, *found, time.perf_counter() - start)
     shaped = guess_driver(sc, man)
     tf_ref = man.tf if man.tf is not None else shaped.end_time
     K = intervals or intervals_needed(sc, tf_ref)
@@ -98,28 +105,90 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     mesh = Mesh(sc.nx, K, False, len(man.channels))
     end, reason = resolve_end(sc, man, tf_ref, mesh.blocks(w0)[:, :sc.nx] * scales.state)
     man, fixed = dataclasses.replace(man, end=end), dataclasses.replace(fixed, end=end)
-    idle = idle if symmetry else Idle()
+    run = _reduced_then_full(sc, man, mesh, scales, idle if symmetry else Idle(), lambda held: _staged(
+        sc, man, fixed, K, tf_ref, scales, held, w0, max_iter, near is not None, settings))
+    run.iterations += spent
+    if man.tf is None:
+        guess = f"{run.method}, from the fixed-time solution at {tf_ref:.4g} s (from {guess})"
+    return _solution(sc, man, run, mesh, scales, guess, end, reason, time.perf_counter() - start)
+
+
+#: The free-time solve from the linearised minimum is accepted when its tf exceeds the linearised
+#: problem's global minimum time by at most this fraction (the two differ at second order in the
+#: slosh amplitude: 1e-5 on the two-tank benchmark); a longer one may be a local optimum.
+LINEAR_AGREEMENT = 5e-3
+#: Mesh of the first linearised minimum-time search, which sizes the default mesh.
+LINEAR_FIRST_INTERVALS = 50
+
+
+def _from_linear_minimum(sc: Spacecraft, man: Maneuver, intervals: int | None, max_iter: int, symmetry: bool,
+                         settings: SolverSettings) -> tuple[tuple | None, int]:
+    """The minimum-time maneuver solved from the linearised problem's minimum (its tf and input,
+    re-simulated on the nonlinear model for the states), as the arguments of :func:`_solution`
+    but the time; None if that minimum is not found, the solve fails or it ends more than
+    :data:`LINEAR_AGREEMENT` above it; and the IPOPT iterations spent."""
+    first = linear_minimum_time(sc, man, intervals or LINEAR_FIRST_INTERVALS)
+    if first is None:
+        return None, 0
+    K = intervals or intervals_needed(sc, first.tf)
+    check_mesh(sc, man, first.tf, K, intervals is not None)
+    lin = first if K == first.intervals else linear_minimum_time(sc, man, K, near=first.tf)
+    if lin is None:
+        return None, 0
+    fixed = dataclasses.replace(man, tf=lin.tf)
+    w0, scales, idle = initial_point(sc, fixed, node_driver("linearised minimum time", man, lin.tf, lin.inputs),
+                                     lin.tf, K)
+    mesh = Mesh(sc.nx, K, False, len(man.channels))
+    end, reason = resolve_end(sc, man, lin.tf, mesh.blocks(w0)[:, :sc.nx] * scales.state)
+    man = dataclasses.replace(man, end=end)
+
+    def free_time(held: Idle) -> Run:
+        w, objective, stats = collocate(sc, man, K, lin.tf, scales, held, np.append(w0, 1.0),
+                                        min(max_iter, DIRECT_MAX_ITER), "linear",
+                                        "a minimum-time maneuver from the linearised minimum", settings)
+        run = Run(w[:-1], lin.tf * w[-1], objective, stats, 0, {})
+        run.add(stats)
+        return run
+
+    try:
+        run = _reduced_then_full(sc, man, mesh, scales, idle if symmetry else Idle(), free_time)
+    except SolverError as failed:
+        return None, failed.iterations
+    if run.tf > lin.tf * (1.0 + LINEAR_AGREEMENT):
+        return None, run.iterations
+    guess = (f"free time from the linearised problem's global minimum time {lin.tf:.6g} s ({lin.lps} LPs on "
+             f"{K} intervals; the nonlinear optimum is {run.tf / lin.tf - 1.0:+.1e} of it)")
+    return (man, run, mesh, scales, guess, end, reason), 0
+
+
+def _reduced_then_full(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales, idle: Idle,
+                       solve: Callable[[Idle], Run]) -> Run:
+    """``solve`` with the ``idle`` states held at zero; again in full if they moved at the solution
+    (or the reduced NLP failed: a wrong idle set can make it infeasible)."""
     reduced = bool(idle.states or idle.accels)
     try:
-        run = _staged(sc, man, fixed, K, tf_ref, scales, idle, w0, max_iter, near is not None, settings)
+        run = solve(idle)
         wrong = run.iterations if reduced and _idle_motion(sc, run.w, mesh, scales, man, idle) > IDLE_CHECK else None
-    except SolverError as exc:  # a wrong idle set can make the reduced NLP infeasible
+    except SolverError as exc:
         if not reduced:
             raise
         wrong = exc.iterations
-    if wrong is not None:  # not idle after all: solve all of it
-        run = _staged(sc, man, fixed, K, tf_ref, scales, Idle(), w0, max_iter, near is not None, settings)
-        run.iterations += wrong
-    if man.tf is None:
-        guess = f"{run.method}, from the fixed-time solution at {tf_ref:.4g} s (from {guess})"
+    if wrong is None:
+        return run
+    run = solve(Idle())
+    run.iterations += wrong
+    return run
+
+
+def _solution(sc: Spacecraft, man: Maneuver, run: Run, mesh: Mesh, scales: Scales, guess: str, end: str,
+              reason: str, seconds: float) -> OCPSolution:
+    """The solution of ``run`` on ``mesh``: its driver (dropping to zero at tf) and node states."""
+    K = mesh.intervals
     blocks = mesh.blocks(run.w)
-    t = run.tf / K * np.arange(K + 1)
-    values = np.zeros((K + 2, 6))
-    values[:-1, list(man.channels)] = man.bounds * blocks[0::2, sc.nx + 6:]
-    driver = Driver("optimal", np.append(t, t[-1]), values)  # drops to zero at tf
+    driver = node_driver("optimal", man, run.tf, blocks[0::2, sc.nx + 6:])
     return OCPSolution(driver, run.tf, run.objective, run.stats.get("return_status", "unknown"), run.iterations,
-                       time.perf_counter() - start, K, t, (blocks[0::2, :sc.nx] * scales.state).T, guess, run.timings,
-                       end, reason)
+                       seconds, K, run.tf / K * np.arange(K + 1), (blocks[0::2, :sc.nx] * scales.state).T, guess,
+                       run.timings, end, reason)
 
 
 def _staged(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, tf_ref: float, scales: Scales, idle: Idle,
@@ -127,7 +196,8 @@ def _staged(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, tf_ref: floa
     """The fixed-time solve; for a free final time, then the bisection and polish of
     :func:`shorten`."""
     stage = "a maneuver" if man.tf is not None else "the fixed-time start of the minimum-time maneuver"
-    w, objective, stats = collocate(sc, fixed, K, tf_ref, scales, idle, w0, max_iter, near, stage, settings)
+    w, objective, stats = collocate(sc, fixed, K, tf_ref, scales, idle, w0, max_iter, "near" if near else "far", stage,
+                                   settings)
     run = Run(w, tf_ref, objective, stats, 0, {})
     run.add(stats)
     if man.tf is not None:
