@@ -39,23 +39,31 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def run_one(config: pathlib.Path, kind: str, limit: float) -> dict:
-    """One ``ocp`` command in its own process; its summary and wall time."""
-    row: dict = {"model": config.name, "maneuver": kind}
+def run_command(args: list[str], limit: float) -> dict:
+    """``python -m slosh_ocp.cli ARGS --json --out TMP`` in its own process: exit code, wall and CPU
+    seconds, the printed JSON document (``doc``) or the last line of the error (``status``)."""
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "slosh_ocp.cli", "ocp", str(config), *MANEUVERS[kind], "--quiet", "--json",
-               "--out", str(pathlib.Path(tmp) / "out")]
+        cmd = [sys.executable, "-m", "slosh_ocp.cli", *args, "--json", "--out", str(pathlib.Path(tmp) / "out")]
         start, cpu = time.perf_counter(), _children_cpu()
         try:
             done = subprocess.run(cmd, capture_output=True, text=True, timeout=limit, cwd=ROOT)
         except subprocess.TimeoutExpired:
-            return dict(row, exit=None, wall_s=time.perf_counter() - start, cpu_s=None, status="over limit")
-        row.update(exit=done.returncode, wall_s=time.perf_counter() - start, cpu_s=_children_cpu() - cpu)
+            return {"exit": None, "wall_s": time.perf_counter() - start, "cpu_s": None, "status": "over limit"}
+        row = {"exit": done.returncode, "wall_s": time.perf_counter() - start, "cpu_s": _children_cpu() - cpu}
         if done.returncode != 0:
             return dict(row, status=done.stderr.strip().splitlines()[-1][:60] if done.stderr else "failed")
-        doc = json.loads(done.stdout)
+        return dict(row, doc=json.loads(done.stdout))
+
+
+def run_one(config: pathlib.Path, kind: str, limit: float) -> dict:
+    """One ``ocp`` command in its own process; its summary and wall time."""
+    row: dict = {"model": config.name, "maneuver": kind}
+    done = run_command(["ocp", str(config), *MANEUVERS[kind], "--quiet"], limit)
+    doc = done.pop("doc", None)
+    if doc is None:
+        return dict(row, **done)
     solver = doc["solver"]
-    return dict(row, status=solver["status"], iterations=solver["iterations"], solve_s=solver["seconds"],
+    return dict(row, **done, status=solver["status"], iterations=solver["iterations"], solve_s=solver["seconds"],
                 end=doc["end"], residual_wave_m=doc["residual_wave_max_m"])
 
 

@@ -178,3 +178,19 @@ def test_impossible_horizon_is_reported(single):
     with pytest.raises(SolverError, match="horizon is too short") as err:
         solve_maneuver(single[0], Maneuver("dv", "x", 0.5, 10.0, 10.0))
     assert "Infeasible" in err.value.status
+
+
+@pytest.mark.parametrize("tf", [20.0, None], ids=["fixed-time", "minimum-time"])
+def test_rate_bound_holds_from_rest_to_rest(single, tf):
+    """|dF/dt| <= r from the force's rise at t = 0 to its return to zero at tf (the driver starts
+    and ends at zero), the maneuver achieved slosh-free; a minimum time is no shorter than the
+    rigid body's trapezoid (m0 + m_L) dv / Fmax + Fmax / r."""
+    sc, rate = single[0], 4.0
+    sol = solve_maneuver(sc, Maneuver("dv", "x", 0.05, 10.0, tf, rate_max=rate))
+    t, force = sol.driver.times[:-1], sol.driver.values[:-1, 0]
+    assert force[0] == 0.0 and force[-1] == 0.0
+    assert np.abs(np.diff(force) / np.diff(t)).max() <= rate * (1 + 1e-6)
+    v = verify(sc, sol.driver)
+    assert v.mass_centre_velocity_m_s[0] == pytest.approx(0.05, rel=1e-6)
+    assert v.residual_wave_max_m < 1e-6
+    assert sol.tf >= sc.total_mass_kg * 0.05 / 10.0 + 10.0 / rate

@@ -95,7 +95,8 @@ def _rate_rows(man: Maneuver, tf: float, intervals: int) -> tuple[np.ndarray, np
 def least_level(lin: LinearEnd, man: Maneuver, tf: float, intervals: int) -> tuple[float, np.ndarray | None]:
     """(t, u): the smallest common level t = max |u| / bound that meets the linearised end
     conditions at ``tf`` (s), with the node inputs u (K + 1, m) over their bounds; (inf, None)
-    if none does (a rate bound too tight). An LP: min t s.t. G u = d, -t <= u <= t, D u <= e."""
+    if none does (a rate bound too tight). An LP: min t s.t. G u = d, -t <= u <= t, D u <= e, and
+    a rate-bounded input zero at both ends (as the collocation has it)."""
     G = end_map_of_inputs(lin, tf, intervals)
     nu = G.shape[1]
     D, e = _rate_rows(man, tf, intervals)
@@ -105,8 +106,13 @@ def least_level(lin: LinearEnd, man: Maneuver, tf: float, intervals: int) -> tup
     b_ub = np.concatenate([np.zeros(2 * nu), e])
     cost = np.zeros(nu + 1)
     cost[-1] = 1.0
+    bounds = [(None, None)] * nu + [(0, None)]
+    m = len(man.channels)
+    for c, rate in enumerate(man.rate_bounds):  # a rate-bounded input rises from zero and returns to it
+        if rate is not None:
+            bounds[c] = bounds[intervals * m + c] = (0.0, 0.0)
     res = scipy.optimize.linprog(cost, A_ub=A_ub, b_ub=b_ub, A_eq=np.hstack([G, np.zeros((G.shape[0], 1))]),
-                                 b_eq=lin.d, bounds=[(None, None)] * nu + [(0, None)], method="highs")
+                                 b_eq=lin.d, bounds=bounds, method="highs")
     if res.status != 0:
         return math.inf, None
     return float(res.x[-1]), res.x[:-1].reshape(intervals + 1, -1)

@@ -104,11 +104,15 @@ class _Progress(ca.Callback):
 
 def _bounds(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales,
             idle: Idle) -> tuple[np.ndarray, np.ndarray]:
-    """Variable bounds: |u| <= u_max, tf within 0.05..5 x the guess's, rest at the start, the end
-    conditions at the end (scaled), the idle states and accelerations zero everywhere."""
+    """Variable bounds: |u| <= u_max (zero at both ends if rate-bounded), tf within 0.05..5 x the
+    guess's, rest at the start, the end conditions at the end (scaled), the idle states and
+    accelerations zero everywhere."""
     lbx, ubx = np.full(mesh.size, -np.inf), np.full(mesh.size, np.inf)
     inputs = [mesh.input(j, c) for j in range(mesh.points) for c in range(mesh.inputs)]
     lbx[inputs], ubx[inputs] = -1.0, 1.0
+    ramped = [mesh.input(j, c) for c, rate in enumerate(man.rate_bounds) if rate is not None
+              for j in (0, mesh.points - 1)]
+    lbx[ramped] = ubx[ramped] = 0.0  # a rate-bounded input rises from zero and returns to it
     if mesh.free_time:
         lbx[mesh.tf_index], ubx[mesh.tf_index] = 0.05, 5.0
     start_at_rest = [mesh.state(0, i) for i in range(sc.nx)]
