@@ -50,12 +50,14 @@ def _child(conn, intervals: int, tf, symmetry: bool) -> None:
 
     sc = Spacecraft(dataclasses.replace(load_config(CONFIG), modes=MODES))
     sc.dynamics, sc.implicit_dynamics, sc.jacobians  # built outside the timed solve
+    cpu = time.process_time()
     try:
         sol = ocp.solve_maneuver(sc, ocp.Maneuver("dv", "x", DV, FMAX, tf), intervals=intervals, symmetry=symmetry)
     except SolverError as exc:
         conn.send({"ok": False, "status": exc.status, "nx": sc.nx})
         return
     conn.send({"ok": True, "status": sol.status, "iterations": sol.iterations, "solve_time_s": sol.solve_time_s,
+               "solve_cpu_s": time.process_time() - cpu,
                "tf": sol.tf, "objective": sol.objective, "guess": sol.guess, "timings": sol.timings, "nx": sc.nx})
     v = verify(sc, sol.driver)
     conn.send({"residual_wave_max_m": v.residual_wave_max_m, "dv_error": float(v.mass_centre_velocity_m_s[0]) - DV})

@@ -65,7 +65,8 @@ def min_time_rows() -> list[dict]:
         wave = r.get("residual_wave_max_m")
         what += f": tf {r['tf']:.4f} s, {r['iterations']} IPOPT iterations, re-simulated wave {wave:.1e} m"
         seconds = r["solve_time_s"]
-        rows.append({"what": what, "measured": f"{seconds:.2f} s ({_load()})", "reference": f"earlier {earlier:g} s",
+        measured = f"{seconds:.2f} s ({_load()}, CPU {r['solve_cpu_s']:.2f} s)"
+        rows.append({"what": what, "measured": measured, "reference": f"earlier {earlier:g} s",
                      "ratio": seconds / earlier, "target": f"< {MIN_TIME_TARGET_S:g} s",
                      "met": seconds < MIN_TIME_TARGET_S})
     return rows
