@@ -17,7 +17,8 @@ final time; time plus a 1e-4 effort regularisation for minimum time.
 Initial point (``guess``): the minimum-energy input of the model linearised about rest
 (controllability Gramian), aimed twice at the nonlinear model's end state, so IPOPT starts next to
 the answer; a ZVD-shaped driver at half the bound if that input exceeds the bound. Minimum time
-(``min_time``) starts from the fixed-time solution at the shaped driver's duration. States and
+starts from the global minimum time and input of the model linearised about rest (``linearised``,
+LPs), else (``min_time``) from the fixed-time solution at the shaped driver's duration. States and
 accelerations are scaled by their magnitudes along the guess, the input by its bound, the final
 time by the first horizon. One IPOPT solve is ``nlp``; the whole call is ``solve``.
 """
