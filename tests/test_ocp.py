@@ -51,10 +51,13 @@ def test_optimal_dv_is_achieved_slosh_free_and_not_slower_than_zvd(single, minim
 
 def test_bisection_on_tf_finds_the_same_minimum_time(single, minimum_time, monkeypatch):
     """Second method for minimum time: bisection on fixed-time feasibility, then the polish, gives
-    the direct free-time solve's tf."""
+    the tf of the free-time solve from the linearised minimum (on the same mesh)."""
+    assert minimum_time.guess.startswith("free time from the linearised problem's global minimum")
+    monkeypatch.setattr("slosh_ocp.design.ocp.solve.LINEAR_AGREEMENT", -1.0)  # the linearised start is refused
     monkeypatch.setattr("slosh_ocp.design.ocp.min_time.DIRECT_MAX_ITER", 1)  # the direct free-time solve gives up
     reports = []
-    bisected = solve_maneuver(single[0], Maneuver("dv", "x", 0.05, 10.0, None), progress=reports.append)
+    bisected = solve_maneuver(single[0], Maneuver("dv", "x", 0.05, 10.0, None), intervals=minimum_time.intervals,
+                              progress=reports.append)
     assert bisected.guess.startswith("bisection on tf, polished")
     assert bisected.tf == pytest.approx(minimum_time.tf, rel=1e-6)
     # The progress hook saw every bisection bracket, each half the one before, around the answer.
@@ -63,7 +66,6 @@ def test_bisection_on_tf_finds_the_same_minimum_time(single, minimum_time, monke
     for (lo, hi), (lo2, hi2) in zip(brackets, brackets[1:]):
         assert lo <= lo2 and hi2 <= hi and hi2 - lo2 == pytest.approx(0.5 * (hi - lo), rel=1e-9)
     assert brackets[-1][0] * (1 - BISECTION_TOLERANCE) <= bisected.tf <= brackets[-1][1] * (1 + 1e-6)
-    assert minimum_time.guess.startswith("free time directly")
 
 
 @pytest.mark.parametrize("tf", [20.0, None], ids=["fixed-time", "minimum-time"])
@@ -185,3 +187,19 @@ def test_impossible_horizon_is_reported(single):
     with pytest.raises(SolverError, match="horizon is too short") as err:
         solve_maneuver(single[0], Maneuver("dv", "x", 0.5, 10.0, 10.0))
     assert "Infeasible" in err.value.status
+
+
+@pytest.mark.parametrize("tf", [20.0, None], ids=["fixed-time", "minimum-time"])
+def test_rate_bound_holds_from_rest_to_rest(single, tf):
+    """|dF/dt| <= r from the force's rise at t = 0 to its return to zero at tf (the driver starts
+    and ends at zero), the maneuver achieved slosh-free; a minimum time is no shorter than the
+    rigid body's trapezoid (m0 + m_L) dv / Fmax + Fmax / r."""
+    sc, rate = single[0], 4.0
+    sol = solve_maneuver(sc, Maneuver("dv", "x", 0.05, 10.0, tf, rate_max=rate))
+    t, force = sol.driver.times[:-1], sol.driver.values[:-1, 0]
+    assert force[0] == 0.0 and force[-1] == 0.0
+    assert np.abs(np.diff(force) / np.diff(t)).max() <= rate * (1 + 1e-6)
+    v = verify(sc, sol.driver)
+    assert v.mass_centre_velocity_m_s[0] == pytest.approx(0.05, rel=1e-6)
+    assert v.residual_wave_max_m < 1e-6
+    assert sol.tf >= sc.total_mass_kg * 0.05 / 10.0 + 10.0 / rate
