@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from slosh_ocp.errors import ConfigError
-from slosh_ocp.model.build import coupled_tanks
+from slosh_ocp.model.build import coupled_tanks, tank_model
 from slosh_ocp.model.config import load_config, parse_config
-from slosh_ocp.model.parametric import TankLayout, assembled_terms, constant_terms, fixed_config, tank_data
+from slosh_ocp.model.parametric import TankLayout, assembled_terms, box_basis, constant_terms, fixed_config, tank_data
 from slosh_ocp.model.spacecraft import Spacecraft
 
 from conftest import MODELS, tomllib
@@ -172,7 +172,10 @@ def _thrust_check(meniscus: str, fill_range: list[float], thrust_range: list[flo
     for tank in doc["tanks"]:
         tank["fill_range"] = fill_range
         tank["meniscus"] = meniscus
-    sc = Spacecraft(parse_config(doc, "thrust.toml"))
+    _check_against_direct_builds(Spacecraft(parse_config(doc, "thrust.toml")), fill_range, thrust_range)
+
+
+def _check_against_direct_builds(sc: Spacecraft, fill_range: list[float], thrust_range: list[float]) -> None:
     rng = np.random.default_rng(5)
     for _ in range(3):
         fills = {"t1": rng.uniform(*fill_range), "t2": rng.uniform(*fill_range)}
@@ -187,6 +190,35 @@ def _thrust_check(meniscus: str, fill_range: list[float], thrust_range: list[flo
         f = np.array(sc.dynamics(x, np.ones(6), p)).ravel()
         f_direct = np.array(direct.dynamics(x, np.ones(6), direct.nominal_parameters)).ravel()
         assert np.max(np.abs(f - f_direct)) < 1e-7 * np.max(np.abs(f_direct))
+
+
+def test_bundled_mission_model_matches_direct_builds_over_fills_and_thrust():
+    """The bundled two-tank mission file (both fills 0.2-0.7 m, thrust 100-180 N, Young-Laplace)
+    builds, and at random points of the box its tank data match tanks built directly there with
+    the box's internal basis (frequencies and slosh masses 1e-6, liquid mass 1e-9), its g and mass
+    a direct build of the vehicle (1e-9), and its first frequencies that build's own (1e-6)."""
+    sc = Spacecraft(load_config(MODELS / "paper_two_tanks_mission.toml"))
+    assert sc.mission.error < 1e-7
+    lay = TankLayout(sc.modes)
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        fills = {"t1": rng.uniform(0.2, 0.7), "t2": rng.uniform(0.2, 0.7)}
+        thrust = rng.uniform(100.0, 180.0)
+        p = sc.parameters(fills, thrust)
+        values = sc.mission.values(p)
+        direct = Spacecraft(fixed_config(sc.config, fills, thrust))
+        assert values.g == pytest.approx(direct.g_m_s2, rel=1e-9)
+        assert values.total_mass == pytest.approx(direct.total_mass_kg, rel=1e-9)
+        for i, tank in enumerate(direct.config.tanks):
+            basis = box_basis(sc.config, i, (0.2, 0.7), sc.mission.g_box)
+            model = tank_model(direct.config, i, direct.g_m_s2, basis)
+            row = values.data[i]
+            assert _rel(row[lay.block(0)], model.lateral.omega) < 1e-6
+            assert _rel(row[lay.block(1)], model.axisymmetric.omega) < 1e-6
+            masses = 860.0 * np.pi * model.radius_m**3 * row[lay.block(2)] ** 2
+            assert _rel(masses, model.slosh_masses_kg) < 1e-6
+            own = direct.tanks[i].model
+            assert _rel(row[lay.block(0)][:2], own.lateral.omega[:2]) < 1e-6
 
 
 def test_thrust_in_newtons_flat_surfaces():

@@ -13,6 +13,7 @@ from ..errors import ConfigError, ModelError
 from ..physics.coupling import TankBlocks, tank_blocks
 from ..physics.damping import viscous_damping_ratio
 from ..physics.meniscus import StaticSurface, bond_number, build_surface
+from ..physics.spectral import BasisSizes
 from ..physics.tank import TankModel
 from .config import VISCOUS, SpacecraftConfig, TankConfig
 
@@ -37,9 +38,10 @@ def _surface(cfg: SpacecraftConfig, index: int, tank: TankConfig, bond: float) -
     return surface
 
 
-def tank_model(cfg: SpacecraftConfig, index: int, g_m_s2: float) -> TankModel:
+def tank_model(cfg: SpacecraftConfig, index: int, g_m_s2: float, basis: BasisSizes | None = None) -> TankModel:
     """Tank-fixed model of tank ``index`` under the apparent axial acceleration ``g_m_s2`` (m/s^2),
-    its modes solved here."""
+    its modes solved here; ``basis``: the least internal basis of a curved meniscus (the parametric
+    model gives every build of a range the same basis, so the tank data are smooth across it)."""
     tank = cfg.tanks[index]
     liquid = cfg.liquid_of(tank)
     bond = bond_number(liquid.density_kg_m3, g_m_s2, tank.radius_m, liquid.surface_tension_n_m)
@@ -47,6 +49,8 @@ def tank_model(cfg: SpacecraftConfig, index: int, g_m_s2: float) -> TankModel:
     try:
         model = TankModel(tank.name, tank.radius_m, tank.fill_depth_m, liquid.density_kg_m3,
                           liquid.surface_tension_n_m, g_m_s2, surface, cfg.modes)
+        if basis is not None and not model.is_flat:
+            model.solved["basis_sizes"] = model.basis_sizes.at_least(basis)
         model.lateral, model.axisymmetric  # noqa: B018 (solved now, so a failure names the tank)
     except (ModelError, ArithmeticError) as exc:  # ArithmeticError: sizes beyond the float range
         raise ConfigError(cfg.source, f"tanks[{index}].fill_depth", tank.fill_depth_m,

@@ -22,6 +22,7 @@ nominal fill).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Callable, Mapping
@@ -33,6 +34,7 @@ from numpy.polynomial import chebyshev as cheb
 from ..errors import ConfigError, ModelError
 from ..physics.body import skew
 from ..physics.coupling import FAMILIES, TankBlocks
+from ..physics.spectral import BasisSizes
 from . import names
 from .build import coupled_tank, tank_model
 from .config import SpacecraftConfig, TankConfig
@@ -47,6 +49,11 @@ ACCEPTABLE = 1e-7
 FIRST_NODES = {"fill": 9, "g": 5}
 #: Most nodes along one axis.
 MAX_NODES = 65
+#: A refinement that leaves the error above this fraction of the one before has refined the wrong
+#: axis: the next refines the other. (The largest last coefficients alone point along g for the
+#: two-tank mission file, whose error lives along the fill: g grew to 65 nodes with the fill at 9,
+#: and the build failed at 1.3e-4.)
+STALL = 0.5
 #: The next node count along an axis that does not yet meet the tolerance.
 GROWTH = {5: 9, 9: 13, 13: 17, 17: 25, 25: 33, 33: 49, 49: 65}
 
@@ -173,8 +180,9 @@ def interpolate(build: Callable[[float, float], np.ndarray], fill_m: tuple[float
 
     The grid grows (along one axis at a time, :data:`GROWTH`) until the series agrees with direct builds
     at :func:`check_points` to :data:`TOLERANCE`, relative to each quantity's largest magnitude; the
-    axis refined is the one whose last coefficients are largest. Raises :class:`ModelError` when
-    :data:`MAX_NODES` per axis still leave more than :data:`ACCEPTABLE`.
+    axis refined is the one whose last coefficients are largest, unless refining it last time did not
+    halve the error (:data:`STALL`). Raises :class:`ModelError` when :data:`MAX_NODES` per axis still
+    leave more than :data:`ACCEPTABLE`.
     """
     boxes = tuple((float(np.log(lo)), float(np.log(hi))) for lo, hi in (fill_m, g_m_s2))
     cache: dict[tuple[float, float], np.ndarray] = {}
@@ -193,15 +201,22 @@ def interpolate(build: Callable[[float, float], np.ndarray], fill_m: tuple[float
     truth = np.array([direct(h, g) for h, g in checks])
     scale = np.maximum(np.abs(truth).max(axis=0), 1e-300)
     n = [1 if lo == hi else FIRST_NODES[axis] for (lo, hi), axis in zip(boxes, ("fill", "g"))]
+    last_error, last_axis = np.inf, None
     while True:
         series = Chebyshev(_fit(grid(n)), fill_m, g_m_s2, 0.0, (n[0], n[1]))
         error = float(np.max(np.abs(np.array([series(h, g) for h, g in checks]) - truth) / scale))
-        if error <= TOLERANCE or max(n) >= MAX_NODES:
+        growable = [axis for axis in (0, 1) if 1 < n[axis] < MAX_NODES]
+        if error <= TOLERANCE or not growable:
             break
         c = np.abs(series.coefficients) / scale[:, None, None]
         tails = [c[:, -1, :].max() if n[0] > 1 else 0.0, c[:, :, -1].max() if n[1] > 1 else 0.0]
         axis = int(np.argmax(tails))
+        if last_axis is not None and error > STALL * last_error and 1 - last_axis in growable:
+            axis = 1 - last_axis  # the last refinement did not help: the error lives along the other axis
+        if axis not in growable:
+            axis = growable[0]
         n[axis] = GROWTH.get(n[axis], 2 * n[axis] - 1)
+        last_error, last_axis = error, axis
     if error > ACCEPTABLE:
         raise ModelError(f"the tank data are not resolved to {ACCEPTABLE:g} with {max(n)} nodes "
                          f"(measured {error:.2g}): narrow the range")
@@ -346,6 +361,23 @@ def _key(cfg: SpacecraftConfig, tank: TankConfig, fill_m, g_m_s2) -> tuple:
     return (physics, cfg.liquid_of(tank), cfg.modes, fill_m, g_m_s2)
 
 
+def box_basis(cfg: SpacecraftConfig, index: int, fill_m: tuple[float, float],
+              g_m_s2: tuple[float, float]) -> BasisSizes | None:
+    """One internal basis for every build over the box (None on a flat surface): the largest the
+    box's corners ask for (the sizes grow with the depth and as the wall layer thins with g). A
+    basis chosen per build changes size inside the box, and the data jump there by the top mode's
+    truncation error: for the two-tank mission file (thrust 100-180 N) the series then stalled at
+    1.3e-4 with 65 nodes."""
+    sizes = []
+    for h in fill_m:
+        for g in g_m_s2:
+            model = tank_model(refilled(cfg, {cfg.tanks[index].name: h}), index, g)
+            if model.is_flat:
+                return None
+            sizes.append(model.basis_sizes)
+    return functools.reduce(BasisSizes.at_least, sizes)
+
+
 def tank_series(cfg: SpacecraftConfig, index: int, g_m_s2: tuple[float, float]) -> Chebyshev:
     """Tank ``index``'s data over its fill range (or at its fixed fill) and the g box (m/s^2),
     interpolated once per distinct tank in a process."""
@@ -353,9 +385,11 @@ def tank_series(cfg: SpacecraftConfig, index: int, g_m_s2: tuple[float, float]) 
     fill_m = tank.fill_range_m or (tank.fill_depth_m, tank.fill_depth_m)
     key = _key(cfg, tank, fill_m, g_m_s2)
     if key not in _SERIES:
+        basis = box_basis(cfg, index, fill_m, g_m_s2)
+
         def build(h: float, g: float) -> np.ndarray:
             at = refilled(cfg, {tank.name: h})
-            return tank_data(coupled_tank(at, index, tank_model(at, index, g)))
+            return tank_data(coupled_tank(at, index, tank_model(at, index, g, basis)))
 
         try:
             series = interpolate(build, fill_m, g_m_s2)
