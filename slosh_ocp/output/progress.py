@@ -97,9 +97,11 @@ class SolverProgress:
             self.stage = report["stage"]
             self.bar.reset()
             self.bar.set_description_str(f"ocp: {self.stage}" + (f" ({self.bracket})" if self.bracket else ""))
-        self.bar.set_postfix_str(f"objective {report['objective']:.6g}, violation "
-                                 f"{report['constraint_violation']:.1e}", refresh=False)
         self.bar.update()
+        # drawn at every iteration: tqdm's own rate limit (0.1 s) would hide every line of a solve
+        # whose few iterations take less (the bar is cleared when the solve ends)
+        self.bar.set_postfix_str(f"objective {report['objective']:.6g}, violation "
+                                 f"{report['constraint_violation']:.1e}", refresh=True)
 
     def close(self) -> None:
         self.bar.close()
