@@ -1,7 +1,7 @@
 """One driver for several fills at once: multi-model design on the exact linearisations.
 
 The same input acts on one model per fill point; each model is the exact linearisation of the
-parametric spacecraft at rest at that point (:func:`slosh_ocp.analysis.linear.linearize`), whose
+parametric spacecraft at rest at that point (its exact Jacobians, :attr:`Spacecraft.jacobians`), whose
 slosh is linear to the amplitudes a maneuver of a few newtons makes. The input is continuous and
 piecewise linear on K equal intervals of [0, tf] (knot values ``u_k``, zero at both ends, ``|u_k| <=
 umax``), so each model's final state is exactly linear in the knots (first-order-hold
@@ -24,7 +24,6 @@ import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
-from ..analysis.linear import linearize
 from ..errors import ManeuverError, SolverError
 from ..model.names import AXES, BODY_SIZE
 from ..model.spacecraft import Spacecraft
@@ -80,9 +79,10 @@ def design_robust(sc: Spacecraft, axis: str, amount: float, umax: float, tf: flo
         raise ManeuverError("design_robust", "tf", tf, "must be a finite number > 0 (s)")
     channel = AXES[axis]
     rows, scale = [], []
+    rest = sc.rest_state()
     for p in points:
-        lin = linearize(sc, p=p)
-        G = final_state_map(lin.A, lin.B[:, channel], tf, intervals)
+        A, B = (np.array(m) for m in sc.jacobians(rest, np.zeros(6), p))  # no modal table needed
+        G = final_state_map(A, B[:, channel], tf, intervals)
         slosh = G[BODY_SIZE:]
         rows.append(slosh / max(np.abs(slosh).max(), 1e-300))
         scale.append(np.abs(slosh).max())

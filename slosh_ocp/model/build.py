@@ -38,23 +38,42 @@ def _surface(cfg: SpacecraftConfig, index: int, tank: TankConfig, bond: float) -
     return surface
 
 
-def tank_model(cfg: SpacecraftConfig, index: int, g_m_s2: float, basis: BasisSizes | None = None) -> TankModel:
-    """Tank-fixed model of tank ``index`` under the apparent axial acceleration ``g_m_s2`` (m/s^2),
-    its modes solved here; ``basis``: the least internal basis of a curved meniscus (the parametric
-    model gives every build of a range the same basis, so the tank data are smooth across it)."""
+def _unsolved_tank_model(cfg: SpacecraftConfig, index: int, g_m_s2: float) -> TankModel:
+    """Tank ``index`` under ``g_m_s2`` (m/s^2), its static surface solved, its modes not yet."""
     tank = cfg.tanks[index]
     liquid = cfg.liquid_of(tank)
     bond = bond_number(liquid.density_kg_m3, g_m_s2, tank.radius_m, liquid.surface_tension_n_m)
     surface = _surface(cfg, index, tank, bond)
     try:
-        model = TankModel(tank.name, tank.radius_m, tank.fill_depth_m, liquid.density_kg_m3,
-                          liquid.surface_tension_n_m, g_m_s2, surface, cfg.modes)
+        return TankModel(tank.name, tank.radius_m, tank.fill_depth_m, liquid.density_kg_m3,
+                         liquid.surface_tension_n_m, g_m_s2, surface, cfg.modes)
+    except ModelError as exc:
+        raise _unrepresentable(cfg, index, exc) from exc
+
+
+def _unrepresentable(cfg: SpacecraftConfig, index: int, exc: Exception) -> ConfigError:
+    return ConfigError(cfg.source, f"tanks[{index}].fill_depth", cfg.tanks[index].fill_depth_m,
+                       f"the model cannot represent this tank: {exc}")
+
+
+def internal_basis(cfg: SpacecraftConfig, index: int, g_m_s2: float) -> BasisSizes | None:
+    """The internal basis tank ``index`` would be solved with under ``g_m_s2`` (None: a flat
+    surface, which needs none); no modes are solved."""
+    model = _unsolved_tank_model(cfg, index, g_m_s2)
+    return None if model.is_flat else model.basis_sizes
+
+
+def tank_model(cfg: SpacecraftConfig, index: int, g_m_s2: float, basis: BasisSizes | None = None) -> TankModel:
+    """Tank-fixed model of tank ``index`` under the apparent axial acceleration ``g_m_s2`` (m/s^2),
+    its modes solved here; ``basis``: the least internal basis of a curved meniscus (the parametric
+    model gives every build of a range the same basis, so the tank data are smooth across it)."""
+    model = _unsolved_tank_model(cfg, index, g_m_s2)
+    try:
         if basis is not None and not model.is_flat:
             model.solved["basis_sizes"] = model.basis_sizes.at_least(basis)
         model.lateral, model.axisymmetric  # noqa: B018 (solved now, so a failure names the tank)
     except (ModelError, ArithmeticError) as exc:  # ArithmeticError: sizes beyond the float range
-        raise ConfigError(cfg.source, f"tanks[{index}].fill_depth", tank.fill_depth_m,
-                          f"the model cannot represent this tank: {exc}") from exc
+        raise _unrepresentable(cfg, index, exc) from exc
     return model
 
 

@@ -36,7 +36,7 @@ from ..physics.body import skew
 from ..physics.coupling import FAMILIES, TankBlocks
 from ..physics.spectral import BasisSizes
 from . import names
-from .build import coupled_tank, tank_model
+from .build import coupled_tank, internal_basis, tank_model
 from .config import SpacecraftConfig, TankConfig
 from .variants import refilled
 
@@ -368,13 +368,10 @@ def box_basis(cfg: SpacecraftConfig, index: int, fill_m: tuple[float, float],
     basis chosen per build changes size inside the box, and the data jump there by the top mode's
     truncation error: for the two-tank mission file (thrust 100-180 N) the series then stalled at
     1.3e-4 with 65 nodes."""
-    sizes = []
-    for h in fill_m:
-        for g in g_m_s2:
-            model = tank_model(refilled(cfg, {cfg.tanks[index].name: h}), index, g)
-            if model.is_flat:
-                return None
-            sizes.append(model.basis_sizes)
+    name = cfg.tanks[index].name
+    sizes = [internal_basis(refilled(cfg, {name: h}), index, g) for h in fill_m for g in g_m_s2]
+    if sizes[0] is None:
+        return None
     return functools.reduce(BasisSizes.at_least, sizes)
 
 

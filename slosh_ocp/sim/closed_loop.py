@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..model.spacecraft import Spacecraft
 from ..physics.body import mrp_shadow
-from .compiled import check_engine, default_engine, notice
+from .compiled import notice, resolve_engine
 from .control import Controller, python_errors
 from .drivers import Driver
 from .simulate import INTEGRATORS, Trajectory, _check_state, _propagator, step_count, trajectory_outputs
@@ -213,7 +213,7 @@ def simulate_closed_loop(sc: Spacecraft, driver: Driver, controller: Controller,
     ``engine`` ("compiled" or "vm", :func:`slosh_ocp.sim.simulate.simulate`)."""
     if integrator not in INTEGRATORS:
         raise SimulationError("simulate", "integrator", integrator, f"must be one of {', '.join(INTEGRATORS)}")
-    engine = default_engine() if engine is None else check_engine(engine)
+    engine = resolve_engine(engine)
     steps = step_count(duration, dt)
     x0 = _check_state(sc, x0)
     p = sc.nominal_parameters if p is None else np.asarray(p, float)

@@ -61,6 +61,11 @@ def default_engine() -> str:
     return check_engine(os.environ.get(ENGINE_ENV, "compiled"), ENGINE_ENV)
 
 
+def resolve_engine(engine: str | None) -> str:
+    """``engine`` checked, or :func:`default_engine` when it is None."""
+    return default_engine() if engine is None else check_engine(engine)
+
+
 def check_engine(engine: str, field: str = "engine") -> str:
     """``engine`` if it is one of :data:`ENGINES`; else a :class:`SimulationError` naming ``field``."""
     if engine not in ENGINES:

@@ -21,7 +21,7 @@ from scipy.integrate import cumulative_trapezoid
 from ..errors import SimulationError
 from ..model.parametric import TankLayout
 from ..model.spacecraft import Spacecraft
-from .compiled import check_engine, default_engine
+from .compiled import resolve_engine
 from .drivers import Driver
 from .inertial import inertial_translation
 from .simulate import Trajectory, _check_state, rk4_step, shadowed, step_count, trajectory_outputs
@@ -162,7 +162,7 @@ def simulate_burn(sc: Spacecraft, driver: Driver, duration: float, dt: float, bu
     parameters ``p`` (default nominal), stepped by compiled C or the virtual machine (``engine``, as
     :func:`slosh_ocp.sim.simulate.simulate`). A fill leaving its declared range is a
     :class:`SimulationError`."""
-    engine = default_engine() if engine is None else check_engine(engine)
+    engine = resolve_engine(engine)
     _check(sc, burn)
     steps = step_count(duration, dt)
     x0 = _check_state(sc, x0)

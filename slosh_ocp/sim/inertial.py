@@ -22,7 +22,7 @@ import numpy as np
 from scipy.integrate import cumulative_simpson
 
 from ..model.spacecraft import Spacecraft
-from .compiled import check_engine, default_engine
+from .compiled import resolve_engine
 from .stepping import Repeated
 
 
@@ -40,7 +40,7 @@ def inertial_translation(sc: Spacecraft, t: np.ndarray, x: np.ndarray, p: np.nda
     compiled C or the virtual machine (None: the default engine)."""
     n = t.size
     P = np.broadcast_to(np.asarray(p, float), (n, sc.np))
-    engine = default_engine() if engine is None else check_engine(engine)
+    engine = resolve_engine(engine)
     offset, velocity, acceleration = _translation(sc, engine)(x, P)
     if n == 1:
         return np.hstack([np.zeros((1, 3)), velocity, np.zeros((1, 3))])

@@ -33,7 +33,7 @@ from ..model.attribution import attribute
 from ..model.names import INERTIAL_COLUMNS, wave_indices
 from ..model.spacecraft import Spacecraft
 from ..physics.body import mrp_shadow
-from .compiled import check_engine, default_engine
+from .compiled import resolve_engine
 from .drivers import Driver
 from .inertial import inertial_translation
 from .stepping import Repeated
@@ -254,7 +254,7 @@ def trajectory_outputs(sc: Spacecraft, t: np.ndarray, x: np.ndarray, u: np.ndarr
     the samples; None: the default engine); ``p`` (np,) or one row per sample; a non-finite output
     is a :class:`DivergenceError` at its first sample."""
     P = np.broadcast_to(np.asarray(p, float), (t.size, sc.np))
-    y = _outputs(sc, default_engine() if engine is None else check_engine(engine))(x, u, P)[0]
+    y = _outputs(sc, resolve_engine(engine))(x, u, P)[0]
     hits = np.argwhere(~np.isfinite(y))
     if hits.size:
         k, j = hits[0]
@@ -280,7 +280,7 @@ def rk4_states(
     check_samples(sc, steps + 1, "simulate", "dt", dt, "use a larger dt or a shorter duration")
     x0 = _check_state(sc, x0)
     p = sc.nominal_parameters if p is None else np.asarray(p, float)
-    advance = propagator(sc, default_engine() if engine is None else check_engine(engine))
+    advance = propagator(sc, resolve_engine(engine))
     start = time.perf_counter()
     U0, Um, U1 = driver.rk4_samples(dt, steps)
     chunk = min(CHUNK, steps)
@@ -317,7 +317,7 @@ def simulate_rk4(
     C or the virtual machine (``engine``, :func:`rk4_states`); each chunk of steps is checked, and
     the first non-finite or runaway state raises :class:`DivergenceError`."""
     p = sc.nominal_parameters if p is None else np.asarray(p, float)
-    engine = default_engine() if engine is None else check_engine(engine)
+    engine = resolve_engine(engine)
     t, x, u, run_time = rk4_states(sc, driver, duration, dt, x0, p, engine)
     y = trajectory_outputs(sc, t, x, u, p, engine)
     return Trajectory(t, x, u, y, sc.state_names, sc.output_names, run_time, inertial_translation(sc, t, x, p, engine),
@@ -404,7 +404,7 @@ def simulate(sc: Spacecraft, driver: Driver, duration: float, dt: float, x0: np.
     numbers. None: ``$SLOSH_OCP_ENGINE``, else compiled."""
     if integrator not in INTEGRATORS:
         raise SimulationError("simulate", "integrator", integrator, f"must be one of {', '.join(INTEGRATORS)}")
-    engine = default_engine() if engine is None else check_engine(engine)
+    engine = resolve_engine(engine)
     steps = step_count(duration, dt)
     check_samples(sc, steps + 1, "simulate", "dt", dt, "use a larger dt or a shorter duration")
     x0 = _check_state(sc, x0)
