@@ -422,7 +422,9 @@ def simulate(sc: Spacecraft, driver: Driver, duration: float, dt: float, x0: np.
     return simulate_cvodes(sc, driver, dt * np.arange(steps + 1), x0, p, engine=engine)
 
 
-#: A driver piece with more output times than this gets its own CVODES grid (no restarts inside).
+#: A stretch of a driver without knots inside and with at most this many output times is
+#: integrated by one reused integrator, restarted at each output time; any other stretch gets its
+#: own integrator on its output grid (building one costs ~0.4 s for four tanks, a restart ~20 ms).
 GRID_PIECE = 20
 #: Most internal CVODES steps between two output times.
 MAX_STEPS = 1_000_000
@@ -438,7 +440,24 @@ CVODES_STATUS = {
 }
 
 
-def _cvodes_dae(sc: Spacecraft, tol: float) -> tuple[dict, dict]:
+#: CVODES's corrector convergence coefficient (its default 0.1): with fixed-point iteration the
+#: default left the energy of a free-floating two-tank vehicle drifting 2.2e-7 over 400 s at
+#: tolerance 1e-13; 1e-3 gives 3.6e-9 (Newton iteration 5.0e-9) at the same cost.
+CORRECTOR_TOLERANCE = 1e-3
+
+
+def cvodes_options(tol: float) -> dict:
+    """CVODES at tolerance ``tol``: Adams with fixed-point ("functional") corrector iteration. The
+    slosh dynamics is oscillatory and not stiff, so at these tolerances the accuracy limits the step
+    far below where fixed-point iteration stops converging, and no Newton matrix is formed or
+    factorised: on the four-tank model 1.1 s against 4.7 s for the same steps, the waves equal to
+    1e-9 m."""
+    return {"abstol": tol, "reltol": tol, "max_num_steps": MAX_STEPS, "linear_multistep_method": "adams",
+            "nonlinear_solver_iteration": "functional", "nonlin_conv_coeff": CORRECTOR_TOLERANCE,
+            "min_step_size": MIN_STEP, "disable_internal_warnings": True}
+
+
+def _cvodes_dae(sc: Spacecraft) -> dict:
     """CVODES problem over one stretch of a driver piece with a linear input, in normalised time
     tau in [0, 1]: dx/dtau = L f(x, u_a + slope tau L, p), parameters (L, u_a, slope, p)."""
     x = ca.SX.sym("x", sc.nx)
@@ -446,16 +465,27 @@ def _cvodes_dae(sc: Spacecraft, tol: float) -> tuple[dict, dict]:
     length, u_a, slope = ca.SX.sym("L"), ca.SX.sym("ua", 6), ca.SX.sym("du", 6)
     pp = ca.SX.sym("p", len(sc.parameter_names))
     ode = length * sc.dynamics(x, u_a + slope * (tau * length), pp)
-    dae = {"x": x, "t": tau, "p": ca.vertcat(length, u_a, slope, pp), "ode": ode}
-    return dae, {"abstol": tol, "reltol": tol, "max_num_steps": MAX_STEPS, "linear_multistep_method": "adams",
-                 "min_step_size": MIN_STEP, "disable_internal_warnings": True}
+    return {"x": x, "t": tau, "p": ca.vertcat(length, u_a, slope, pp), "ode": ode}
 
 
 @lru_cache(maxsize=8)
 def _cvodes_piece(sc: Spacecraft, tol: float) -> ca.Function:
     """The piece integrator to tau = 1, built once and reused for short pieces."""
-    dae, opts = _cvodes_dae(sc, tol)
-    return ca.integrator("slosh_cvodes", "cvodes", dae, 0.0, 1.0, opts)
+    return ca.integrator("slosh_cvodes", "cvodes", _cvodes_dae(sc), 0.0, 1.0, cvodes_options(tol))
+
+
+def _cvodes_stretch(sc: Spacecraft, knots: np.ndarray, values: np.ndarray, grid: np.ndarray,
+                    tol: float) -> ca.Function:
+    """An integrator from ``knots[0]`` over the output times ``grid`` (s) under the continuous
+    piecewise-linear input through ``values`` (len(knots), 6) at ``knots`` (s): the input is part of
+    the right-hand side (``pw_lin`` of t), so CVODES runs through the knots without a restart (the
+    input's kinks are continuous in u; its error control takes them)."""
+    x, t = ca.SX.sym("x", sc.nx), ca.SX.sym("t")
+    pp = ca.SX.sym("p", len(sc.parameter_names))
+    u = [ca.pw_lin(t, ca.DM(knots), ca.DM(values[:, c])) if np.ptp(values[:, c]) > 0 else float(values[0, c])
+         for c in range(6)]
+    dae = {"x": x, "t": t, "p": pp, "ode": sc.dynamics(x, ca.vertcat(*u), pp)}
+    return ca.integrator("slosh_cvodes_stretch", "cvodes", dae, float(knots[0]), grid, cvodes_options(tol))
 
 
 def _cvodes_call(integ: ca.Function, state: np.ndarray, params: np.ndarray, t0: float, t1: float,
@@ -482,9 +512,12 @@ def simulate_cvodes(
     tol: float = 1e-12,
     engine: str | None = None,
 ) -> Trajectory:
-    """Accuracy reference: CVODES (Adams, tolerance ``tol``), restarted at every driver knot, so
-    each piece sees a smooth (linear) input. A piece holding many output times is integrated in
-    one call on its own output grid; short pieces reuse one integrator. The states are checked
+    """Accuracy reference: CVODES (Adams, tolerance ``tol``, :func:`cvodes_options`), restarted only
+    where the driver jumps: between jumps the continuous piecewise-linear input is part of the
+    right-hand side and one call covers the stretch on its output grid (an optimal driver's ~200
+    knots: one call, where a restart at every knot and output time took 600 calls and 14 s on
+    the four-tank model; 0.6 s now, the same states to 1e-9). A stretch without knots inside and
+    with few output times reuses one integrator. The states are checked
     after each piece: the first non-finite or runaway one raises :class:`DivergenceError`, a CVODES
     failure status a :class:`SolverError`. The outputs are evaluated in ``engine`` (compiled C or
     the virtual machine, :func:`trajectory_outputs`)."""
@@ -496,24 +529,26 @@ def simulate_cvodes(
     x0 = _check_state(sc, x0)
     p = sc.nominal_parameters if p is None else np.asarray(p, float)
     start = time.perf_counter()
+    jumps = driver.times[1:][np.diff(driver.times) == 0]
+    edges = np.unique(np.concatenate([[times[0], times[-1]], jumps[(jumps > times[0]) & (jumps < times[-1])]]))
     knots = driver.breakpoints
-    edges = np.unique(np.concatenate([[times[0], times[-1]], knots[(knots > times[0]) & (knots < times[-1])]]))
     out = np.empty((times.size, sc.nx))
     out[0] = x0
     state = x0
     for a, b in zip(edges[:-1], edges[1:]):
-        ua, ub = driver.at(a, "right"), driver.at(b, "left")
-        params = np.concatenate([[b - a], ua, (ub - ua) / (b - a), p])
+        inner = knots[(knots > a) & (knots < b)]
         inside = times[(times > a) & (times <= b)]
         grid = np.append(inside, b) if inside.size == 0 or inside[-1] < b else inside
-        if grid.size > GRID_PIECE:
-            dae, opts = _cvodes_dae(sc, tol)
-            integ = ca.integrator("slosh_cvodes_grid", "cvodes", dae, 0.0, (grid - a) / (b - a), opts)
-            sol = _cvodes_call(integ, state, params, a, b, tol)
+        if inner.size or grid.size > GRID_PIECE:
+            at = np.concatenate([[a], inner, [b]])
+            values = np.vstack([driver.at(a, "right"), driver.at(inner), driver.at(b, "left")])
+            sol = _cvodes_call(_cvodes_stretch(sc, at, values, grid, tol), state, p, a, b, tol)
         else:
+            ua, ub = driver.at(a, "right"), driver.at(b, "left")
+            slope = (ub - ua) / (b - a)
             sol, piece, t_prev = [], _cvodes_piece(sc, tol), a
             for t_next in grid:  # sub-pieces: the input stays the same line, shifted
-                sub = np.concatenate([[t_next - t_prev], driver.at(t_prev, "right"), params[7:13], p])
+                sub = np.concatenate([[t_next - t_prev], ua + slope * (t_prev - a), slope, p])
                 state = _cvodes_call(piece, state, sub, t_prev, t_next, tol)[0]
                 sol.append(state)
                 t_prev = t_next
