@@ -819,6 +819,8 @@ def _run_ocp(args: argparse.Namespace) -> int:
                                     progress=bar)
         finally:
             bar.close()
+    if result.inputs_reason:  # the problem solved is not the one typed: say so whatever the verbosity
+        print(f"slosh-ocp: note: {result.inputs_reason}", file=sys.stderr)
     return _finish_maneuver(args, sc, result.driver, _document(args, sc, ocp_document(sc, man, result)),
                             f"{sc.config.name}: optimal {args.maneuver}")
 

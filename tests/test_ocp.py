@@ -8,7 +8,7 @@ import pytest
 from slosh_ocp.design.collocation import Objective, Scales
 from slosh_ocp.design.ocp import Maneuver, solve_maneuver
 from slosh_ocp.design.ocp.min_time import BISECTION_TOLERANCE
-from slosh_ocp.design.ocp.problem import reachable_rows
+from slosh_ocp.design.ocp.problem import attitude_torques, controllability_gramian, frozen_inertia, reachable_rows
 from slosh_ocp.design.shaping import zvd
 from slosh_ocp.design.verify import verify
 from slosh_ocp.errors import SolverError
@@ -203,3 +203,35 @@ def test_rate_bound_holds_from_rest_to_rest(single, tf):
     assert v.mass_centre_velocity_m_s[0] == pytest.approx(0.05, rel=1e-6)
     assert v.residual_wave_max_m < 1e-6
     assert sol.tf >= sc.total_mass_kg * 0.05 / 10.0 + 10.0 / rate
+
+
+@pytest.fixture(scope="module")
+def offset():
+    """One tank off the body's planes (y = 0.5 m, z = -0.3 m): products of inertia J_yz != 0."""
+    doc = spacecraft_document([tank_entry("c", 0.4, 0.5, [0, 0.5, -0.3], "flat")], modes=2)
+    return Spacecraft(parse_config(doc))
+
+
+def test_slew_on_an_asymmetric_vehicle_drives_every_torque_and_ends_on_the_attitude(offset):
+    """J_yz != 0: M_y alone cannot end a y slew at rest with no yaw (the first-order attitude
+    Gramian of M_y alone reaches yaw at under 1e-6 of pitch); the default slew adds M_x and M_z
+    (bound and reason reported), and the CVODES re-simulation ends on the demanded attitude, at rest."""
+    sc = offset
+    J = frozen_inertia(sc)
+    assert abs(J[1, 2]) > 1.0 and J[0, 1] == 0.0 and J[0, 2] == 0.0
+    alone = Maneuver("slew", "y", 0.05, 10.0, 30.0)
+    W = controllability_gramian(sc, alone, 30.0)[2][6:9, 6:9]
+    lam = np.sort(np.linalg.eigvalsh(W))
+    assert lam[1] < 1e-6 * lam[2]  # yaw: out of reach with M_y alone
+    sol = solve_maneuver(sc, alone)
+    assert [(c.name, c.bound) for c in sol.inputs] == [("Mx", 10.0), ("Mz", 10.0)]
+    assert "J_yz" in sol.inputs_reason and "Mx, Mz added" in sol.inputs_reason
+    v = verify(sc, sol.driver)
+    assert 4 * np.arctan(v.final_state[7]) == pytest.approx(0.05, rel=1e-6)
+    assert np.abs(v.final_state[[6, 8]]).max() < 1e-7
+    assert np.abs(v.final_state[9:12]).max() < 1e-8  # rad/s
+    assert v.residual_wave_max_m < 1e-6
+    assert np.abs(sol.driver.values[:, 3:6]).max() <= 10.0 * (1 + 1e-8)
+    # A symmetric vehicle keeps its single torque.
+    doc = spacecraft_document([tank_entry("c", 0.4, 0.5, [0, 0, -0.3], "flat")], modes=2)
+    assert attitude_torques(Spacecraft(parse_config(doc)), alone) == (alone, "")

@@ -16,13 +16,15 @@ from .problem import Maneuver, end_conditions, terminal_condition
 #: IPOPT statuses accepted (the re-simulation, not the NLP, then judges the maneuver).
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 #: IPOPT options when the start is next to the answer (a fixed-time solve from the minimum-energy
-#: input): a small initial barrier parameter; the constraint-Jacobian regularisation from the outset,
+#: input): a small initial barrier parameter; no least-squares estimate of the constraint
+#: multipliers at the start (a KKT factorisation of its own: 3.3 s of the four-tank row's 10 s
+#: solve, the same iterates without it); the constraint-Jacobian regularisation from the outset,
 #: since symmetric layouts make it rank-deficient (identical tanks' difference modes cannot be
 #: steered, yet both tanks' end states are fixed), which otherwise costs refactorisations with
 #: thousands of delayed pivots; and the watchdog after 3 shortened steps instead of 10. Not for the
 #: free-time solve straight from the fixed-time solution at the longer horizon, where they led
 #: IPOPT to a different local optimum; they are for the bisection's trials and its polish.
-NEAR_START_IPOPT = {"ipopt.mu_init": 1e-4, "ipopt.perturb_always_cd": "yes",
+NEAR_START_IPOPT = {"ipopt.mu_init": 1e-4, "ipopt.constr_mult_init_max": 0.0, "ipopt.perturb_always_cd": "yes",
                     "ipopt.watchdog_shortened_iter_trigger": 3}
 #: IPOPT options for the free-time solve from the linearised problem's minimum-time input, which
 #: sits on its bounds next to the answer: besides the near-start options, the barrier parameter

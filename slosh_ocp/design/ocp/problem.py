@@ -1,6 +1,7 @@
 """What a maneuver asks for: its specification, end conditions, horizon and mesh size."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -29,8 +30,16 @@ INTERVALS_PER_PERIOD = 20
 MAX_INTERVALS = 5000
 #: Weight of the control effort in the minimum-time objective (regularises bang-bang arcs).
 MIN_TIME_EFFORT_WEIGHT = 1e-4
-#: Gramian eigenvalues (energy coordinates) below this fraction of the largest count as unreachable.
-REACH_RCOND = 1e-10
+#: Gramian eigenvalues (energy coordinates) below this fraction of the largest count as unreachable:
+#: the input energy that cancels a unit of slosh energy in such a mode is above 1e8 times that of
+#: the strongest, and demanding it at rest makes the end conditions nearly dependent. The slew of
+#: the unequal-fill two-tank vehicle (paper_two_tanks_h06, three torques) reaches modes at 1.4e-5,
+#: then 9.5e-10 and 5.2e-10 of the strongest: at 1e-10 they were demanded and IPOPT took 17
+#: iterations to an "acceptable" end; at 1e-8, 4 iterations (the re-simulation reports what is left).
+REACH_RCOND = 1e-8
+#: A product of inertia (liquid frozen) below this fraction of the slew axis's moment of inertia
+#: counts as zero (a layout symmetric about the slew axis's planes gives exactly zero).
+COUPLING_TOL = 1e-9
 
 
 def default_objective(tf: float | None) -> Objective:
@@ -186,6 +195,39 @@ def axis_inertia(sc: Spacecraft, axis: str) -> float:
     """Moment of inertia about a body axis through o, liquid frozen (kg m^2)."""
     k = AXES[axis]
     return float(np.asarray(sc.config.inertia_kg_m2)[k, k]) + float(sc.liquid_frozen[3 + k, 3 + k])
+
+
+def frozen_inertia(sc: Spacecraft) -> np.ndarray:
+    """The vehicle's inertia about o with the liquid frozen (kg m^2), 3 x 3."""
+    return np.asarray(sc.config.inertia_kg_m2, float) + np.asarray(sc.liquid_frozen)[3:6, 3:6]
+
+
+def attitude_torques(sc: Spacecraft, man: Maneuver) -> tuple[Maneuver, str]:
+    """A slew with every attitude axis driven when the vehicle's products of inertia couple the
+    slew axis to the others, and why ("" and ``man`` itself otherwise).
+
+    A rest-to-rest slew ends with the whole attitude at its target and the body at rest. With one
+    torque and J_yz != 0 the rotation about y drags z along at first order (the attitude Gramian of
+    paper_two_tanks_h06 under M_y alone: 2.5e-2 about y, 3.4e-9 about z), so the end is out of reach;
+    with M_y and M_z the roll is still driven at second order (gyroscopic coupling) and cannot be
+    steered back. The other two torques are added with the maneuver's bound and rate bound unless
+    ``man.inputs`` already drives them (with the caller's bounds)."""
+    if man.kind != "slew":
+        return man, ""
+    J, k = frozen_inertia(sc), AXES[man.axis]
+    coupled = [j for j in range(3) if j != k and abs(J[k, j]) > COUPLING_TOL * J[k, k]]
+    driven = {INPUT_NAMES[c] for c in man.channels}
+    added = tuple(Channel(INPUT_NAMES[3 + j], man.umax, man.rate_max) for j in range(3)
+                  if INPUT_NAMES[3 + j] not in driven)
+    if not coupled or not added:
+        return man, ""
+    names = "xyz"
+    products = ", ".join(f"J_{min(names[k], names[j])}{max(names[k], names[j])} = {J[k, j]:.4g} kg m^2"
+                         for j in coupled)
+    reason = (f"the products of inertia ({products}, liquid frozen) couple the rotation about {man.axis} to the other "
+              f"axes, so a rest-to-rest slew needs every attitude axis driven: {', '.join(c.name for c in added)} "
+              f"added with |M| <= {man.umax:g} N m (give --channel to set their bounds)")
+    return dataclasses.replace(man, inputs=man.inputs + added), reason
 
 
 def end_conditions(sc: Spacecraft, man: Maneuver) -> dict[int, float]:

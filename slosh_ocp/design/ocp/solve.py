@@ -16,7 +16,7 @@ from .guess import guess_driver, initial_point, minimum_energy_driver, node_driv
 from .linearised import linear_minimum_time
 from .min_time import DIRECT_MAX_ITER, shorten
 from .nlp import Run, SolverSettings, collocate
-from .problem import Maneuver, check_mesh, intervals_needed, resolve_end
+from .problem import Channel, Maneuver, attitude_torques, check_mesh, intervals_needed, resolve_end
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,8 @@ class OCPSolution:
     timings: dict[str, float]  #: IPOPT's wall seconds per callback (nlp_jac_g, nlp_hess_l, ...)
     end: str  #: the end condition used (``auto`` resolved)
     end_reason: str  #: why that end
+    inputs: tuple[Channel, ...]  #: the driven inputs beside the maneuver's own (those added included)
+    inputs_reason: str  #: why inputs were added ("" if none were)
 
 
 #: An idle set is accepted if, at the solution, the idle rows' scaled rates and residuals stay
@@ -67,7 +69,9 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     ``progress``: called with a dict (stage, iteration, objective, constraint violation, seconds)
     after every IPOPT iteration, and with {stage, bracket_s: (low, high)} before each minimum-time
     bisection trial. An ``"auto"`` end is resolved by :func:`resolve_end` (reported in
-    ``end`` and ``end_reason``).
+    ``end`` and ``end_reason``). A slew on a vehicle whose products of inertia couple its axis to
+    the others drives every torque (:func:`attitude_torques`; reported in ``inputs`` and
+    ``inputs_reason``).
 
     ``symmetry``: hold at zero, and drop from the NLP, the states and accelerations the guess
     leaves at zero by the layout's symmetry (checked at the solution, which is solved again in
@@ -83,6 +87,7 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     """
     start = time.perf_counter()
     settings = SolverSettings(dict(solver_options or {}), progress)
+    man, added = attitude_torques(sc, man)
     if man.kind == "dv" and man.tf is not None:
         needed = sc.total_mass_kg * abs(man.amount)
         if man.umax * man.tf < needed:
@@ -93,7 +98,7 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     if man.tf is None:
         found, spent = _from_linear_minimum(sc, man, intervals, max_iter, symmetry, settings)
         if found is not None:
-            return _solution(sc, *found, time.perf_counter() - start)
+            return _solution(sc, *found, added, time.perf_counter() - start)
     shaped = guess_driver(sc, man)
     tf_ref = man.tf if man.tf is not None else shaped.end_time
     K = intervals or intervals_needed(sc, tf_ref)
@@ -111,7 +116,7 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     run.iterations += spent
     if man.tf is None:
         guess = f"{run.method}, from the fixed-time solution at {tf_ref:.4g} s (from {guess})"
-    return _solution(sc, man, run, mesh, scales, guess, end, reason, time.perf_counter() - start)
+    return _solution(sc, man, run, mesh, scales, guess, end, reason, added, time.perf_counter() - start)
 
 
 #: The free-time solve from the linearised minimum is accepted when its tf exceeds the linearised
@@ -182,14 +187,14 @@ def _reduced_then_full(sc: Spacecraft, man: Maneuver, mesh: Mesh, scales: Scales
 
 
 def _solution(sc: Spacecraft, man: Maneuver, run: Run, mesh: Mesh, scales: Scales, guess: str, end: str,
-              reason: str, seconds: float) -> OCPSolution:
+              reason: str, added: str, seconds: float) -> OCPSolution:
     """The solution of ``run`` on ``mesh``: its driver (dropping to zero at tf) and node states."""
     K = mesh.intervals
     blocks = mesh.blocks(run.w)
     driver = node_driver("optimal", man, run.tf, blocks[0::2, sc.nx + 6:])
     return OCPSolution(driver, run.tf, run.objective, run.stats.get("return_status", "unknown"), run.iterations,
                        seconds, K, run.tf / K * np.arange(K + 1), (blocks[0::2, :sc.nx] * scales.state).T, guess,
-                       run.timings, end, reason)
+                       run.timings, end, reason, man.inputs, added)
 
 
 def _staged(sc: Spacecraft, man: Maneuver, fixed: Maneuver, K: int, tf_ref: float, scales: Scales, idle: Idle,
