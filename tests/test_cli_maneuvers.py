@@ -37,6 +37,22 @@ def test_ocp_cli_free_end_priced_by_energy(tmp_path, capsys):
     assert {"driver.csv", "timeseries.csv", "summary.json"} <= {p.name for p in out.iterdir()}
 
 
+@pytest.mark.parametrize("end", ["auto", "slosh-free"])
+def test_ocp_cli_minimum_time(tmp_path, capsys, end):
+    """``--min-time`` from the command line (its time weight 1 given to the maneuver): no shorter
+    than the rigid-body bound M dv / Fmax, ending at the demanded velocity with the slosh at rest."""
+    out = tmp_path / "ocp"
+    config = write_config(tmp_path, modes=2, meniscus="flat")
+    assert main(["ocp", config, "--maneuver", "dv", "--amount", "0.02", "--min-time", "--end", end,
+                 "--out", str(out), "--json", "--no-plots"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    sc = Spacecraft(load_config(config))
+    assert doc["final_time"] == "minimum" and doc["objective_weights"]["time"] == 1.0
+    assert doc["maneuver_time_s"] >= sc.total_mass_kg * 0.02 / 10.0
+    assert doc["mass_centre_velocity_m_s"][0] == pytest.approx(0.02, rel=1e-6)
+    assert doc["residual_wave_max_m"] < 1e-6
+
+
 @pytest.mark.parametrize("args, option", [
     (["--maneuver", "jump", "--amount", "1", "--tf", "5"], "--maneuver"),
     (["--maneuver", "slew", "--amount", "4", "--tf", "5"], "--amount"),

@@ -1,7 +1,7 @@
 """Matplotlib figures of simulated trajectories, shared by the CLI and the studies.
 
 The ``*_figure`` functions return a Figure and write nothing; :func:`save_simulation_figures`
-writes them through :func:`slosh_ocp.output.files.save_figure`. The backend is the caller's choice
+writes them (:func:`simulation_pngs`). The backend is the caller's choice
 (the command line selects Agg). The ``plot_*`` functions draw into a given
 Axes, so studies can put several runs side by side. Units on the axes: s, mm, mm/s, deg, deg/s,
 N and N m.
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 import pathlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -211,25 +211,34 @@ def loads_figure(traj: Trajectory, title: str = "slosh loads") -> plt.Figure:
     return _titled(fig, title)
 
 
+#: The simulate command's figures by file name, each drawn from (trajectory, title), most costly
+#: to draw first (as :func:`slosh_ocp.output.render.render_pngs` wants them).
+SIMULATION_FIGURES: dict[str, Callable[[Trajectory, str], plt.Figure]] = {
+    "waves.png": lambda traj, title: wave_figure(traj, f"{title}: wall wave height"),
+    "loads.png": lambda traj, title: loads_figure(traj, f"{title}: slosh loads"),
+    "velocity.png": lambda traj, title: velocity_figure(traj, f"{title}: velocity"),
+    "driver.png": lambda traj, title: driver_figure(traj.t, traj.u, INPUT_NAMES, f"{title}: applied driver"),
+    "attitude.png": lambda traj, title: attitude_figure(traj, f"{title}: attitude"),
+}
+
+
 def simulation_figures(traj: Trajectory, title: str) -> dict[str, plt.Figure]:
-    """The simulate command's figures by file name: driver, waves, attitude, velocity, loads."""
-    return {
-        "driver.png": driver_figure(traj.t, traj.u, INPUT_NAMES, f"{title}: applied driver"),
-        "waves.png": wave_figure(traj, f"{title}: wall wave height"),
-        "attitude.png": attitude_figure(traj, f"{title}: attitude"),
-        "velocity.png": velocity_figure(traj, f"{title}: velocity"),
-        "loads.png": loads_figure(traj, f"{title}: slosh loads"),
-    }
+    """The simulate command's figures by file name: waves, loads, velocity, driver, attitude."""
+    return {name: draw(traj, title) for name, draw in SIMULATION_FIGURES.items()}
+
+
+def simulation_pngs(traj: Trajectory, title: str) -> dict[str, bytes]:
+    """The :data:`SIMULATION_FIGURES` as PNG bytes, drawn on two cores where it is safe
+    (:func:`slosh_ocp.output.render.render_pngs`; their margins fit, so they are not cropped)."""
+    from .render import render_pngs
+
+    return render_pngs(lambda name: SIMULATION_FIGURES[name](traj, title), list(SIMULATION_FIGURES))
 
 
 def save_simulation_figures(traj: Trajectory, out_dir: str | os.PathLike, title: str) -> list[pathlib.Path]:
     """Write the :func:`simulation_figures` into ``out_dir``."""
     out = pathlib.Path(out_dir)
-    paths = []
-    for name, fig in simulation_figures(traj, title).items():
-        paths.append(files.save_figure(out / name, fig))
-        plt.close(fig)
-    return paths
+    return [files.write_bytes(out / name, png) for name, png in simulation_pngs(traj, title).items()]
 
 
 def bode_figure(doc: dict, title: str) -> plt.Figure:

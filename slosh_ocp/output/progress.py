@@ -46,6 +46,7 @@ def bar(total: float | None = None, desc: str = "", unit: str = "it", iterable: 
     ``options`` go to tqdm (``initial``, ``leave``, ...)."""
     from tqdm import tqdm
 
+    tqdm.monitor_interval = 0  # no monitor thread: a single-threaded process may fork to draw figures
     return tqdm(iterable, total=total, desc=desc, unit=unit, disable=not (shown() if show is None else show),
                 file=sys.stderr, dynamic_ncols=True, **options)
 

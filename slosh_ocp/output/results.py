@@ -121,15 +121,7 @@ def write_run(out_dir: str | pathlib.Path, command: str, traj: Trajectory, doc: 
         series = {"timeseries.parquet": timeseries_parquet(*timeseries_columns(traj), {"title": title})}
     else:
         series = {"timeseries.csv": timeseries_csv(traj)}
-    figures: dict[str, Any] = {}
-    if plots:
-        import matplotlib.pyplot as plt
-
-        from .plots import simulation_figures  # matplotlib only when figures are drawn
-
-        for name, fig in simulation_figures(traj, title).items():  # fixed margins that fit: no crop
-            figures[name] = files.figure_png(fig, crop=False)
-            plt.close(fig)
+    figures = _drawn(plots, lambda p: p.simulation_pngs(traj, title))
     contents: dict[str, Any] = dict(figures, **extra, **series)
     doc = dict(doc, files=sorted([*contents, "summary.json"]), warnings=list(warnings))
     contents["summary.json"] = doc

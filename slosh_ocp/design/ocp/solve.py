@@ -103,8 +103,7 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     tf_ref = man.tf if man.tf is not None else shaped.end_time
     K = intervals or intervals_needed(sc, tf_ref)
     check_mesh(sc, man, tf_ref, K, intervals is not None)
-    fixed = man if man.tf is not None else dataclasses.replace(
-        man, tf=tf_ref, objective=Objective(effort=1.0, energy=man.weights.energy))
+    fixed = man if man.tf is not None else at_fixed_time(man, tf_ref)
     near = minimum_energy_driver(sc, fixed, tf_ref, K)
     guess = "minimum-energy" if near is not None else "shaped"
     w0, scales, idle = initial_point(sc, fixed, near or shaped, tf_ref, K)
@@ -117,6 +116,12 @@ def solve_maneuver(sc: Spacecraft, man: Maneuver, intervals: int | None = None, 
     if man.tf is None:
         guess = f"{run.method}, from the fixed-time solution at {tf_ref:.4g} s (from {guess})"
     return _solution(sc, man, run, mesh, scales, guess, end, reason, added, time.perf_counter() - start)
+
+
+def at_fixed_time(man: Maneuver, tf: float) -> Maneuver:
+    """A free-time maneuver's fixed-time counterpart at ``tf`` (s): effort (and its energy weight)
+    as the cost, the time weight dropped (it is no cost at a fixed tf)."""
+    return dataclasses.replace(man, tf=tf, objective=Objective(effort=1.0, energy=man.weights.energy))
 
 
 #: The free-time solve from the linearised minimum is accepted when its tf exceeds the linearised
@@ -141,7 +146,7 @@ def _from_linear_minimum(sc: Spacecraft, man: Maneuver, intervals: int | None, m
     lin = first if K == first.intervals else linear_minimum_time(sc, man, K, near=first.tf)
     if lin is None:
         return None, 0
-    fixed = dataclasses.replace(man, tf=lin.tf)
+    fixed = at_fixed_time(man, lin.tf)
     w0, scales, idle = initial_point(sc, fixed, node_driver("linearised minimum time", man, lin.tf, lin.inputs),
                                      lin.tf, K)
     mesh = Mesh(sc.nx, K, False, len(man.channels))
