@@ -162,6 +162,40 @@ def test_rk4_below_the_bound_stays_bounded_and_above_it_diverges(small):
         simulate(small, quiet, 400 * 1.05 * limit, 1.05 * limit, x0)
 
 
+def test_cvodes_through_a_many_knot_driver_matches_dop853_restarted_at_every_knot(small):
+    """The CVODES reference runs through a driver's kinks (restarting only at jumps): against scipy's
+    DOP853 at rtol 1e-12 restarted at every knot (each piece smooth), on a driver with 40 knots on
+    three channels, a jump inside and a coast after it."""
+    from scipy.integrate import solve_ivp
+
+    from slosh_ocp.sim.drivers import Driver
+
+    rng = np.random.default_rng(7)
+    t = np.sort(np.concatenate([np.linspace(0.0, 6.0, 40), [3.0]]))  # 3 s twice: a jump
+    values = np.zeros((t.size, 6))
+    values[:, [0, 1, 4]] = rng.uniform(-5.0, 5.0, (t.size, 3))
+    driver = Driver("random", t, values)
+    times = np.linspace(0.0, 8.0, 161)
+    tr = simulate_cvodes(small, driver, times)
+    f = small.dynamics
+    p = small.nominal_parameters
+    edges = np.unique(np.concatenate([t, [8.0]]))
+    x, out = small.rest_state(), [small.rest_state()]
+    for a, b in zip(edges[:-1], edges[1:]):
+        ua, ub = driver.at(a, "right"), driver.at(b, "left")
+        inside = times[(times > a) & (times <= b)]
+        sol = solve_ivp(lambda s, y: np.array(f(y, ua + (ub - ua) * (s - a) / (b - a), p)).ravel(), (a, b), x,
+                        method="DOP853", rtol=1e-12, atol=1e-12, t_eval=np.append(inside, b) if inside.size == 0
+                        or inside[-1] < b else inside, dense_output=False)
+        x = sol.y[:, -1]
+        out += [sol.y[:, k] for k, s in enumerate(sol.t) if np.any(np.isclose(s, times, rtol=0, atol=1e-12))]
+    reference = np.array(out)
+    assert reference.shape == tr.x.shape
+    scale = np.abs(reference).max(axis=0) + 1e-12
+    assert np.abs(tr.x - reference).max() < 1e-8
+    assert (np.abs(tr.x - reference) / scale).max() < 5e-8  # 4.0e-7 without KINK_TOLERANCE
+
+
 def test_a_runaway_under_cvodes_stops_at_its_first_bad_sample(small, monkeypatch):
     monkeypatch.setattr(simulate_module, "RUNAWAY_WAVE", 1e-4)  # the first wave above 1e-4 radii counts
     with pytest.raises(DivergenceError) as info:

@@ -426,6 +426,12 @@ def simulate(sc: Spacecraft, driver: Driver, duration: float, dt: float, x0: np.
 #: integrated by one reused integrator, restarted at each output time; any other stretch gets its
 #: own integrator on its output grid (building one costs ~0.4 s for four tanks, a restart ~20 ms).
 GRID_PIECE = 20
+#: A stretch with knots inside is integrated at this fraction of the tolerance: CVODES's error test
+#: under-estimates the error of a step across a kink (the input's slope jumps). On 40 random knots
+#: (tests/test_simulate.py) the stretch at 1e-12 was 4.0e-7 (relative to each state's peak) off the
+#: solution at 1e-14 where restarts at every knot gave 1.4e-8; at 1e-14 the stretch gives 1.3e-8,
+#: and the four-tank optimal driver costs 1.3 s instead of 1.2 s.
+KINK_TOLERANCE = 1e-2
 #: Most internal CVODES steps between two output times.
 MAX_STEPS = 1_000_000
 #: Smallest CVODES step, as a fraction of a piece: a solution that blows up in finite time drives
@@ -542,7 +548,8 @@ def simulate_cvodes(
         if inner.size or grid.size > GRID_PIECE:
             at = np.concatenate([[a], inner, [b]])
             values = np.vstack([driver.at(a, "right"), driver.at(inner), driver.at(b, "left")])
-            sol = _cvodes_call(_cvodes_stretch(sc, at, values, grid, tol), state, p, a, b, tol)
+            sol = _cvodes_call(_cvodes_stretch(sc, at, values, grid, tol * (KINK_TOLERANCE if inner.size else 1.0)),
+                               state, p, a, b, tol)
         else:
             ua, ub = driver.at(a, "right"), driver.at(b, "left")
             slope = (ub - ua) / (b - a)
