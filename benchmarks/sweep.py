@@ -43,10 +43,10 @@ from unittest import mock
 import numpy as np
 import pyarrow.parquet as pq
 
+from slosh_ocp.cache import CACHE_ENV
 from slosh_ocp.model.config import parse_config, read_document
 from slosh_ocp.model.spacecraft import Spacecraft
 from slosh_ocp.output.files import write_json
-from slosh_ocp.sim.compiled import CACHE_ENV
 from slosh_ocp.sim.drivers import step
 from slosh_ocp.sim.simulate import propagator, rk4_states, simulate
 from slosh_ocp.sweep import define_sweep, run_sweep

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import sys
+import threading
 from typing import Any
 
 import numpy as np
@@ -52,3 +54,16 @@ def first_nonfinite(obj: Any, path: str = "") -> tuple[str, float] | None:
         if bad is not None:
             return bad
     return None
+
+
+_noticed: set[str] = set()
+_notice_lock = threading.Lock()
+
+
+def notice(text: str) -> None:
+    """``slosh-ocp: notice: <text>``, one line on standard error, once per process for the same text."""
+    with _notice_lock:
+        if text in _noticed:
+            return
+        _noticed.add(text)
+    print(f"slosh-ocp: notice: {text}", file=sys.stderr, flush=True)

@@ -135,6 +135,12 @@ def _parser(verb: str | None = None) -> argparse.ArgumentParser:
 
     models = command("models", "list the bundled spacecraft models (usable by name as CONFIG)")
     models.add_argument("--json", action="store_true", help="print a JSON document instead of a table")
+    store = command("cache", "the on-disk cache (compiled libraries, parametric tank series): where, how big, "
+                             "clear it")
+    store.add_argument("action", nargs="?", choices=("info", "clear"), default="info",
+                       help="info (default): the folder ($SLOSH_OCP_CACHE), its entries, their size and the limit "
+                            "($SLOSH_OCP_CACHE_MAX_MB, MB); clear: delete every entry")
+    store.add_argument("--json", action="store_true", help="print a JSON document instead of text")
     modes = command("modes", "tank-fixed natural frequencies and slosh masses", point)
     modes.add_argument("config", help="spacecraft TOML file")
     modes.add_argument("--json", action="store_true", help="print a JSON document instead of a table")
@@ -631,6 +637,30 @@ def _run_models(args: argparse.Namespace) -> int:
     return _report(args, doc, text)
 
 
+def _run_cache(args: argparse.Namespace) -> int:
+    from . import cache
+
+    removed = [e.record() for e in cache.clear()] if args.action == "clear" else []
+    state = cache.summary()
+    doc = _document(args, None, dict(state, removed=removed))
+
+    def size(records) -> str:
+        return f"{len(records)} {'entry' if len(records) == 1 else 'entries'}, " \
+               f"{sum(e['size_bytes'] for e in records) / 1e6:.3g} MB"
+
+    source = {name: f" (${name})" for name in (cache.CACHE_ENV, cache.LIMIT_ENV)} | {"default": ""}
+    lines = [f"removed {size(removed)}"] if args.action == "clear" else []
+    lines.append(f"cache {state['folder']}{source[state['folder_from']]}: {size(state['entries'])} of "
+                 f"{state['limit_bytes'] / 1e6:g} MB{source[state['limit_from']]}")
+    for kind in cache.KINDS.values():
+        lines.append(f"  {CACHE_KINDS[kind]}: {size([e for e in state['entries'] if e['kind'] == kind])}")
+    return _report(args, doc, "\n".join(lines))
+
+
+#: The cache's kinds of entry as ``cache info`` lists them.
+CACHE_KINDS = {"compiled_library": "compiled libraries", "tank_series": "tank series"}
+
+
 def _run_modes(args: argparse.Namespace) -> int:
     from .output.documents import modes_document
     from .output.tables import format_mode_table, format_modes_table
@@ -952,9 +982,9 @@ def _run_sweep(args: argparse.Namespace) -> int:
                               f"{tables}, {figures} figures ({run['seconds']:.1f} s{rate})")
 
 
-COMMANDS = {"models": _run_models, "modes": _run_modes, "simulate": _run_simulate, "linearize": _run_linearize,
-            "bode": _run_bode, "emm": _run_emm, "codegen": _run_codegen, "shape": _run_shape, "ocp": _run_ocp,
-            "margins": _run_margins, "sweep": _run_sweep}
+COMMANDS = {"models": _run_models, "cache": _run_cache, "modes": _run_modes, "simulate": _run_simulate,
+            "linearize": _run_linearize, "bode": _run_bode, "emm": _run_emm, "codegen": _run_codegen,
+            "shape": _run_shape, "ocp": _run_ocp, "margins": _run_margins, "sweep": _run_sweep}
 
 
 def _fail(argv: list[str], command: str | None, text: str, status: int, field: str | None = None,

@@ -25,6 +25,7 @@ __all__ = [
     "ManeuverError",
     "OutputError",
     "SweepError",
+    "CacheError",
     "SolverError",
     "CodegenError",
     "DivergenceError",
@@ -104,6 +105,10 @@ class OutputError(FieldError):
 
 class SweepError(FieldError):
     """An invalid sweep: a field it cannot vary, a spec it cannot read, a folder it cannot use."""
+
+
+class CacheError(FieldError):
+    """A bad cache setting: an environment variable of :mod:`slosh_ocp.cache` (source ``environment``)."""
 
 
 class SolverError(SloshError, RuntimeError):

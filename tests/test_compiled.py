@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from slosh_ocp.cache import CACHE_ENV
 from slosh_ocp.errors import SimulationError
 from slosh_ocp.model.config import load_config
 from slosh_ocp.model.spacecraft import Spacecraft
@@ -44,7 +45,7 @@ def _forget() -> None:
 def cache(tmp_path, monkeypatch):
     """An empty cache folder of this test, and nothing compiled loaded in this process yet."""
     folder = tmp_path / "cache"
-    monkeypatch.setenv(compiled.CACHE_ENV, str(folder))
+    monkeypatch.setenv(CACHE_ENV, str(folder))
     monkeypatch.setattr(compiled, "_loaded", {})
     _forget()
     yield folder

@@ -19,6 +19,10 @@ from slosh_ocp.version import __version__
 from conftest import write_config
 
 
+#: Commands that read no spacecraft file (their documents have no ``config``).
+NO_CONFIG = ("models", "cache")
+
+
 def _validate(doc: dict, command: str) -> None:
     schema = json.loads(schema_path(command).read_text())
     jsonschema.Draft202012Validator.check_schema(schema)
@@ -32,6 +36,7 @@ def documents(tmp_path_factory) -> dict[str, tuple[dict, Path]]:
     cfg = write_config(work, modes=2, meniscus="flat")
     runs = {
         "models": [],
+        "cache": ["info"],
         "modes": [cfg],
         "linearize": [cfg, "--out", "{out}"],
         "bode": [cfg, "--output", "wave_a_x", "--points", "20", "--out", "{out}"],
@@ -60,13 +65,13 @@ def documents(tmp_path_factory) -> dict[str, tuple[dict, Path]]:
 def test_every_document_validates_against_its_schema(documents, command: str) -> None:
     doc, _ = documents[command]
     _validate(doc, command)
-    assert list(doc)[:3] == list(ENVELOPE_KEYS) or (command == "models" and list(doc)[:2] == ["schema", "settings"])
+    assert list(doc)[:3] == list(ENVELOPE_KEYS) or (command in NO_CONFIG and list(doc)[:2] == ["schema", "settings"])
     assert doc["schema"] == {"name": f"slosh-ocp/{command}", "version": SCHEMA_VERSION,
                              "producer": f"slosh-ocp {__version__}"}
 
 
 def test_config_is_the_same_record_everywhere_and_modes_is_the_count(documents) -> None:
-    configs = {command: doc["config"] for command, (doc, _) in documents.items() if command != "models"}
+    configs = {command: doc["config"] for command, (doc, _) in documents.items() if command not in NO_CONFIG}
     first = next(iter(configs.values()))
     assert set(first) == {"path", "name", "tanks"} and first["tanks"] == ["a"]
     assert all(c == first for c in configs.values()), configs

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import sys
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Callable, Mapping
@@ -31,6 +32,7 @@ import casadi as ca
 import numpy as np
 from numpy.polynomial import chebyshev as cheb
 
+from ..cache import entry_path, key_digest, load_arrays, save_arrays, source_digest, unreadable
 from ..errors import ConfigError, ModelError
 from ..physics.body import skew
 from ..physics.coupling import FAMILIES, TankBlocks
@@ -119,6 +121,32 @@ class Chebyshev:
     g_m_s2: tuple[float, float]
     error: float
     nodes: tuple[int, int]
+
+    #: The arrays that define a series (:meth:`arrays`, :meth:`from_arrays`).
+    ARRAYS = ("coefficients", "fill_m", "g_m_s2", "error", "nodes")
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The series as arrays (float64; the node counts int64), for a ``.npz`` file."""
+        return {"coefficients": np.asarray(self.coefficients, np.float64), "fill_m": np.array(self.fill_m),
+                "g_m_s2": np.array(self.g_m_s2), "error": np.array(self.error), "nodes": np.array(self.nodes)}
+
+    @classmethod
+    def from_arrays(cls, arrays: Mapping[str, np.ndarray]) -> Chebyshev:
+        """The series of :meth:`arrays`; a :class:`ValueError` says which array does not fit."""
+        c, nodes = arrays["coefficients"], arrays["nodes"]
+        if nodes.shape != (2,) or nodes.dtype.kind != "i" or (nodes < 1).any():
+            raise ValueError(f"nodes {nodes!r} are not two counts >= 1")
+        if c.dtype != np.float64 or c.ndim != 3 or c.shape[1:] != tuple(nodes) or not np.isfinite(c).all():
+            raise ValueError(f"coefficients of shape {c.shape} ({c.dtype}) are not finite numbers (Q, {nodes[0]}, "
+                             f"{nodes[1]})")
+        boxes = [arrays[name] for name in ("fill_m", "g_m_s2")]
+        if any(b.shape != (2,) or b.dtype != np.float64 or not (0 < b[0] <= b[1] < np.inf) for b in boxes):
+            raise ValueError(f"the boxes {boxes} are not (min, max) pairs > 0")
+        error = arrays["error"]
+        if error.shape != () or error.dtype != np.float64 or not np.isfinite(error):
+            raise ValueError(f"the error {error!r} is not a number")
+        return cls(c, (float(boxes[0][0]), float(boxes[0][1])), (float(boxes[1][0]), float(boxes[1][1])),
+                   float(error), (int(nodes[0]), int(nodes[1])))
 
     @property
     def _log_box(self) -> tuple[float, float]:
@@ -377,24 +405,78 @@ def box_basis(cfg: SpacecraftConfig, index: int, fill_m: tuple[float, float],
 
 def tank_series(cfg: SpacecraftConfig, index: int, g_m_s2: tuple[float, float]) -> Chebyshev:
     """Tank ``index``'s data over its fill range (or at its fixed fill) and the g box (m/s^2),
-    interpolated once per distinct tank in a process."""
+    interpolated once per distinct tank: kept for the process and in the on-disk cache
+    (:func:`stored_series`), so a second process builds nothing."""
     tank = cfg.tanks[index]
     fill_m = tank.fill_range_m or (tank.fill_depth_m, tank.fill_depth_m)
     key = _key(cfg, tank, fill_m, g_m_s2)
     if key not in _SERIES:
-        basis = box_basis(cfg, index, fill_m, g_m_s2)
-
-        def build(h: float, g: float) -> np.ndarray:
-            at = refilled(cfg, {tank.name: h})
-            return tank_data(coupled_tank(at, index, tank_model(at, index, g, basis)))
-
-        try:
-            series = interpolate(build, fill_m, g_m_s2)
-            check_consistent(series, TankLayout(cfg.modes), tank.name)
-        except ModelError as exc:
-            raise ConfigError(cfg.source, f"tanks[{index}].fill_range", list(fill_m), str(exc)) from exc
+        path = entry_path(f"tank_series-{series_digest(key)}.npz")
+        series = stored_series(path, cfg.modes, fill_m, g_m_s2)
+        if series is None:
+            series = _interpolated(cfg, index, fill_m, g_m_s2)
+            save_arrays(path, series.arrays())
         _SERIES[key] = series
     return _SERIES[key]
+
+
+def _interpolated(cfg: SpacecraftConfig, index: int, fill_m: tuple[float, float],
+                  g_m_s2: tuple[float, float]) -> Chebyshev:
+    """Tank ``index``'s series built from direct builds (counted in :data:`BUILDS`), checked consistent."""
+    global BUILDS
+    tank = cfg.tanks[index]
+    basis = box_basis(cfg, index, fill_m, g_m_s2)
+
+    def build(h: float, g: float) -> np.ndarray:
+        at = refilled(cfg, {tank.name: h})
+        return tank_data(coupled_tank(at, index, tank_model(at, index, g, basis)))
+
+    try:
+        series = interpolate(build, fill_m, g_m_s2)
+        check_consistent(series, TankLayout(cfg.modes), tank.name)
+    except ModelError as exc:
+        raise ConfigError(cfg.source, f"tanks[{index}].fill_range", list(fill_m), str(exc)) from exc
+    BUILDS += 1
+    return series
+
+
+#: Tank series this process built from direct builds (a test reads it to see that a second process,
+#: finding them in the cache, built none).
+BUILDS = 0
+
+
+def series_digest(key: tuple) -> str:
+    """The hex digest naming a tank's series on disk: its :func:`_key` (the tank's physics, liquid,
+    modes, fill range, g box), the interpolation rules (:data:`TOLERANCE`, the node counts and
+    growth, the check points), the source of every module the build can run (the foundation,
+    ``physics/``, ``model/``: the layering rule keeps the rest out) and the versions of Python,
+    numpy, scipy and CasADi. The box's internal basis is a function of these, so it is not hashed
+    again (finding it solves four menisci: 0.6 s for the mission file)."""
+    import scipy
+
+    rules = (TOLERANCE, ACCEPTABLE, FIRST_NODES, MAX_NODES, STALL, GROWTH, CHECKS)
+    versions = (f"python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}, "
+                f"casadi {ca.__version__}")
+    return key_digest(repr(key), repr(rules), source_digest("physics", "model"), versions)
+
+
+def stored_series(path, modes: int, fill_m: tuple[float, float], g_m_s2: tuple[float, float]) -> Chebyshev | None:
+    """The series stored at ``path`` (None when absent); one whose arrays do not fit a tank of
+    ``modes`` modes over these boxes is computed again after a one-line notice."""
+    arrays = load_arrays(path, Chebyshev.ARRAYS)
+    if arrays is None:
+        return None
+    try:
+        series = Chebyshev.from_arrays(arrays)
+        if (series.coefficients.shape[0], series.fill_m, series.g_m_s2) != (TankLayout(modes).size, fill_m, g_m_s2):
+            raise ValueError(f"a series of {series.coefficients.shape[0]} quantities over fills {series.fill_m} m "
+                             f"and g {series.g_m_s2} m/s^2")
+        if not series.error <= ACCEPTABLE:
+            raise ValueError(f"its error {series.error:g} is above {ACCEPTABLE:g}")
+    except ValueError as exc:
+        unreadable(path, str(exc))
+        return None
+    return series
 
 
 #: Entries of p ahead of the mission's (m0 and the inertia, :data:`slosh_ocp.model.names.PARAMETER_NAMES`).

@@ -2,11 +2,12 @@
 
 :func:`compiled` turns a Function into a shared library: CasADi generates its C code, the system
 compiler (``$CC`` or ``cc``, :data:`FLAGS`) builds it, and ``casadi.external`` loads it back. The
-library is cached in :func:`cache_dir` (``$SLOSH_OCP_CACHE``, else ``~/.cache/slosh_ocp``) under a
-key hashed from the Function's serialized expressions, the CasADi version, the compiler and its
-flags, so a second run of the same model loads it without compiling. A library is written whole
-or not at all (compiled in a private folder, then renamed into place), so processes sharing the
-cache never see half a file.
+library is cached in :func:`slosh_ocp.cache.cache_dir` (``$SLOSH_OCP_CACHE``, else
+``~/.cache/slosh_ocp``, within its size limit ``$SLOSH_OCP_CACHE_MAX_MB``) under a key hashed from
+the Function's serialized expressions, the CasADi version, the compiler and its flags, so a second
+run of the same model loads it without compiling. A library is written whole or not at all
+(compiled in a private folder, then renamed into place), so processes sharing the cache never see
+half a file.
 
 The compiled code is the Function's own algorithm in C: the same operations in the same order as
 CasADi's virtual machine, so results agree to round-off (bit for bit in our tests; the flags
@@ -16,23 +17,23 @@ notice on standard error.
 """
 from __future__ import annotations
 
-import hashlib
 import os
 import pathlib
 import shutil
 import subprocess
-import sys
 import tempfile
 import threading
 
 import casadi as ca
 
+from ..cache import entry_path, key_digest, mark_used, publish
+from ..checks import notice
 from ..errors import SimulationError
 
 #: How a Function is evaluated: compiled C (default) or CasADi's virtual machine.
 ENGINES = ("compiled", "vm")
-#: Environment variables: the cache folder, and the default engine (``compiled`` or ``vm``).
-CACHE_ENV, ENGINE_ENV = "SLOSH_OCP_CACHE", "SLOSH_OCP_ENGINE"
+#: Environment variable of the default engine (``compiled`` or ``vm``).
+ENGINE_ENV = "SLOSH_OCP_ENGINE"
 #: Compiler flags. -O1 compiles the four-tank RK4 step in about a third of the time of -O3 and
 #: runs about as fast (benchmarks/speed_simulate.py); -ffp-contract=off keeps the virtual
 #: machine's rounding (no fused multiply-add).
@@ -41,19 +42,12 @@ FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
 COMPILES = 0
 
 _loaded: dict[str, ca.Function] = {}
-_noticed: set[str] = set()
 _lock = threading.RLock()
 
 
 def compiler() -> str | None:
     """The system C compiler (``$CC`` or ``cc``) as an absolute path, or None."""
     return shutil.which(os.environ.get("CC", "cc"))
-
-
-def cache_dir() -> pathlib.Path:
-    """The folder of compiled libraries: ``$SLOSH_OCP_CACHE``, else ``~/.cache/slosh_ocp``."""
-    given = os.environ.get(CACHE_ENV)
-    return pathlib.Path(given).expanduser() if given else pathlib.Path.home() / ".cache" / "slosh_ocp"
 
 
 def default_engine() -> str:
@@ -73,28 +67,15 @@ def check_engine(engine: str, field: str = "engine") -> str:
     return engine
 
 
-def notice(text: str) -> None:
-    """One line on standard error, once per process for the same text."""
-    with _lock:
-        if text in _noticed:
-            return
-        _noticed.add(text)
-    print(f"slosh-ocp: notice: {text}", file=sys.stderr, flush=True)
-
-
 def cache_key(f: ca.Function, cc: str) -> str:
     """Hex digest naming ``f``'s library: its serialized expressions, the CasADi version, the
     compiler ``cc`` and :data:`FLAGS`."""
-    digest = hashlib.sha256()
-    for part in (ca.__version__, cc, " ".join(FLAGS), f.serialize()):
-        digest.update(part.encode())
-        digest.update(b"\0")
-    return digest.hexdigest()[:32]
+    return key_digest(ca.__version__, cc, " ".join(FLAGS), f.serialize())
 
 
 def _build(f: ca.Function, cc: str, library: pathlib.Path) -> None:
-    """Generate ``f``'s C in a private folder beside ``library``, compile it and rename the result
-    into place (whole or not at all)."""
+    """Generate ``f``'s C in a private folder beside ``library``, compile it and publish the result
+    in the cache (whole or not at all; the least recently used entries evicted to its size limit)."""
     global COMPILES
     library.parent.mkdir(parents=True, exist_ok=True)
     work = pathlib.Path(tempfile.mkdtemp(prefix=f".{library.stem}.", dir=library.parent))
@@ -109,7 +90,7 @@ def _build(f: ca.Function, cc: str, library: pathlib.Path) -> None:
         if proc.returncode != 0:
             last = (proc.stderr.strip().splitlines() or [f"exit status {proc.returncode}"])[-1]
             raise RuntimeError(f"{os.path.basename(cc)} failed: {last}")
-        os.replace(staged, library)
+        publish(staged, library)
         COMPILES += 1
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -135,10 +116,12 @@ def compiled(f: ca.Function, engine: str = "compiled") -> tuple[ca.Function, str
     with _lock:
         if key in _loaded:
             return _loaded[key], "compiled"
-        library = cache_dir() / f"{f.name()}-{key}.so"
+        library = entry_path(f"{f.name()}-{key}.so")
         loaded, reason = None, ""
         try:
-            if not library.is_file():
+            if library.is_file():
+                mark_used(library)
+            else:
                 _build(f, cc, library)
             try:
                 loaded = ca.external(f.name(), str(library))
