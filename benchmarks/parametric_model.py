@@ -4,7 +4,8 @@ For the paper's two tanks at N = 5 (``models/paper_two_tanks.toml``, fixed fill)
 vehicle with both fill depths runtime parameters over 0.2-0.7 m
 (``models/paper_two_tanks_fills.toml``):
 
-* build time (s, one process, cold caches): ``Spacecraft(config)`` plus its ``slosh_ode`` Function
+* build time (s, one process, cold caches, an empty cache folder): ``Spacecraft(config)`` plus its
+  ``slosh_ode`` Function
   (for the parametric model this includes the direct tank builds at every Chebyshev node and check
   point: the interpolant is built once per distinct tank);
 * the instruction count of ``slosh_ode`` (CasADi SX);
@@ -17,11 +18,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import subprocess
 import tempfile
 import time
+from unittest import mock
 
+from slosh_ocp.cache import CACHE_ENV
 from slosh_ocp.codegen.generate import compiler, generate_c
 from slosh_ocp.model import parametric
 from slosh_ocp.model.config import load_config
@@ -33,12 +37,14 @@ CASES = (("fixed fill", MODELS / "paper_two_tanks.toml"), ("fills 0.2-0.7 m", MO
 
 
 def build(path: pathlib.Path) -> tuple[Spacecraft, float]:
+    """The model built as a first process would: no series in memory, an empty cache folder."""
     clear_cache()
     parametric._SERIES.clear()
-    start = time.perf_counter()
-    sc = Spacecraft(load_config(path))
-    sc.dynamics  # noqa: B018 (the symbolic model is part of the build)
-    return sc, time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as empty, mock.patch.dict(os.environ, {CACHE_ENV: empty}):
+        start = time.perf_counter()
+        sc = Spacecraft(load_config(path))
+        sc.dynamics  # noqa: B018 (the symbolic model is part of the build)
+        return sc, time.perf_counter() - start
 
 
 def c_seconds(sc: Spacecraft, folder: pathlib.Path, evaluations: int, repeat: int) -> float:

@@ -62,12 +62,14 @@ def all_rows(quick: bool) -> list[dict[str, Any]]:
     return [row for module in modules() for row in module.rows(quick)]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repetitions (each module's quick mode)")
+def main(produce: Callable[[bool], list[dict[str, Any]]] = all_rows, doc: str = __doc__,
+         quick_help: str = "fewer repetitions (each module's quick mode)") -> None:
+    """The command line of this table, or of one module's rows (``produce``, described by ``doc``)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help=quick_help)
     parser.add_argument("--json", action="store_true", help="print the rows and the load as JSON")
     args = parser.parse_args()
-    report(all_rows, args.quick, args.json)
+    report(produce, args.quick, args.json)
 
 
 if __name__ == "__main__":

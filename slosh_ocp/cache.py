@@ -85,10 +85,12 @@ def key_digest(*parts: str) -> str:
 
 
 @lru_cache(maxsize=None)
-def source_digest(*folders: str) -> str:
-    """A hash of the source text of the package's top-level modules and of every module in
-    ``folders`` (subpackages, e.g. ``"physics"``): a change of that code names new entries."""
-    files = sorted(PACKAGE.glob("*.py")) + sorted(p for f in folders for p in (PACKAGE / f).rglob("*.py"))
+def source_digest(*parts: str) -> str:
+    """A hash of the source text of ``parts`` of the package (module files such as ``"errors.py"``
+    and subpackage folders such as ``"physics"``, relative to it): a change of that code names new
+    entries."""
+    files = sorted({p for part in parts for p in ([PACKAGE / part] if part.endswith(".py")
+                                                  else (PACKAGE / part).rglob("*.py"))})
     return key_digest(*(f"{path.relative_to(PACKAGE).as_posix()}\n{path.read_text(encoding='utf-8')}"
                         for path in files))
 
@@ -113,10 +115,10 @@ class Entry:
                 "last_used": used.isoformat(timespec="seconds").replace("+00:00", "Z")}
 
 
-def entries(folder: pathlib.Path | None = None) -> list[Entry]:
-    """The entries of ``folder`` (default :func:`cache_dir`), least recently used first; none when
-    the folder does not exist. A path that is not a folder raises :class:`CacheError`."""
-    folder = cache_dir() if folder is None else folder
+def entries() -> list[Entry]:
+    """The entries of :func:`cache_dir`, least recently used first; none when the folder does not
+    exist. A path that is not a folder raises :class:`CacheError`."""
+    folder = cache_dir()
     if not folder.exists():
         return []
     if not folder.is_dir():

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -139,15 +140,19 @@ def test_the_key_covers_the_rules_the_code_and_the_libraries(monkeypatch, tmp_pa
     assert parametric.series_digest(key) != digest
     monkeypatch.undo()
     assert parametric.series_digest(key) == digest
-    # the source of the modules: a copy of the package's top level, then one byte changed
-    for name in ("cache.py", "errors.py"):
-        (tmp_path / name).write_text((cache.PACKAGE / name).read_text())
-    (tmp_path / "physics").mkdir()
-    (tmp_path / "physics" / "tank.py").write_text("x = 1\n")
+    # the source of layers 0-2: a copy of the package names the same entries; one changed byte in
+    # model/ names others; a change elsewhere (the command line) does not
+    for part in (*parametric.SOURCES, "cli.py"):
+        copy = shutil.copytree if (cache.PACKAGE / part).is_dir() else shutil.copyfile
+        copy(cache.PACKAGE / part, tmp_path / part)
     monkeypatch.setattr(cache, "PACKAGE", tmp_path)
-    first = cache.source_digest.__wrapped__("physics")
-    (tmp_path / "physics" / "tank.py").write_text("x = 2\n")
-    assert cache.source_digest.__wrapped__("physics") != first
+    digest = cache.source_digest.__wrapped__  # not the process's memo of the real package
+    assert digest(*parametric.SOURCES) == cache.source_digest(*parametric.SOURCES)
+    (tmp_path / "cli.py").write_text("# another command line\n")
+    assert digest(*parametric.SOURCES) == cache.source_digest(*parametric.SOURCES)
+    build = tmp_path / "model" / "build.py"
+    build.write_text(build.read_text().replace("once", "twice", 1))
+    assert digest(*parametric.SOURCES) != cache.source_digest(*parametric.SOURCES)
 
 
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "other arrays", "wrong shape"])

@@ -18,7 +18,6 @@ from slosh_ocp.version import __version__
 
 from conftest import write_config
 
-
 #: Commands that read no spacecraft file (their documents have no ``config``).
 NO_CONFIG = ("models", "cache")
 

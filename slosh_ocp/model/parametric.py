@@ -9,7 +9,9 @@ Chebyshev–Lobatto nodes, every node a direct build (:func:`slosh_ocp.model.bui
 The node count grows along an axis until the series agrees with direct builds at quasi-random
 check points to :data:`TOLERANCE` (relative to each quantity's largest magnitude): that measured
 disagreement is the reported error. The series is evaluated symbolically (CasADi), so the model, its exact
-Jacobians and generated C take ``h`` and ``g`` as parameters.
+Jacobians and generated C take ``h`` and ``g`` as parameters. Each distinct tank's series is built
+once: kept for the process and in the on-disk cache (:mod:`slosh_ocp.cache`, named by
+:func:`series_digest`), so the next process that loads the file reads it back and builds nothing.
 
 The modal coordinates stay the same along the ranges: within a family the modes keep their order
 (the frequencies of one family never cross) and each is signed with a positive wall wave height
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import pathlib
 import sys
 from dataclasses import dataclass
 from functools import cached_property
@@ -380,6 +383,12 @@ def fixed_config(cfg: SpacecraftConfig, fills: Mapping[str, float], thrust: floa
 
 
 _SERIES: dict[tuple, Chebyshev] = {}
+#: Tank series this process built from direct builds (a test reads it to see that a second process,
+#: finding them in the cache, built none).
+BUILDS = 0
+#: The code a series can run (layers 0-2 of docs/architecture.md; the layering rule keeps the rest
+#: out): its source text is part of the series' name on disk. ``version.py`` brings the package version.
+SOURCES = ("cache.py", "checks.py", "errors.py", "version.py", "physics", "model")
 
 
 def _key(cfg: SpacecraftConfig, tank: TankConfig, fill_m, g_m_s2) -> tuple:
@@ -440,27 +449,22 @@ def _interpolated(cfg: SpacecraftConfig, index: int, fill_m: tuple[float, float]
     return series
 
 
-#: Tank series this process built from direct builds (a test reads it to see that a second process,
-#: finding them in the cache, built none).
-BUILDS = 0
-
-
 def series_digest(key: tuple) -> str:
     """The hex digest naming a tank's series on disk: its :func:`_key` (the tank's physics, liquid,
     modes, fill range, g box), the interpolation rules (:data:`TOLERANCE`, the node counts and
-    growth, the check points), the source of every module the build can run (the foundation,
-    ``physics/``, ``model/``: the layering rule keeps the rest out) and the versions of Python,
-    numpy, scipy and CasADi. The box's internal basis is a function of these, so it is not hashed
-    again (finding it solves four menisci: 0.6 s for the mission file)."""
+    growth, the check points), the source of every module the build can run (:data:`SOURCES`) and
+    the versions of Python, numpy, scipy and CasADi. The box's internal basis is a function of
+    these, so it is not hashed again (finding it solves four menisci: 0.6 s for the mission file)."""
     import scipy
 
     rules = (TOLERANCE, ACCEPTABLE, FIRST_NODES, MAX_NODES, STALL, GROWTH, CHECKS)
     versions = (f"python {sys.version.split()[0]}, numpy {np.__version__}, scipy {scipy.__version__}, "
                 f"casadi {ca.__version__}")
-    return key_digest(repr(key), repr(rules), source_digest("physics", "model"), versions)
+    return key_digest(repr(key), repr(rules), source_digest(*SOURCES), versions)
 
 
-def stored_series(path, modes: int, fill_m: tuple[float, float], g_m_s2: tuple[float, float]) -> Chebyshev | None:
+def stored_series(path: pathlib.Path, modes: int, fill_m: tuple[float, float],
+                  g_m_s2: tuple[float, float]) -> Chebyshev | None:
     """The series stored at ``path`` (None when absent); one whose arrays do not fit a tank of
     ``modes`` modes over these boxes is computed again after a one-line notice."""
     arrays = load_arrays(path, Chebyshev.ARRAYS)
