@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
+from slosh_ocp import parallel  # noqa: E402
 from slosh_ocp.output import render  # noqa: E402
 
 PARENT = os.getpid()
@@ -25,12 +26,12 @@ def _figure(name: str) -> plt.Figure:
 
 def _serial(names: list[str]) -> dict[str, bytes]:
     with pytest.MonkeyPatch.context() as mp:
-        mp.setenv(render.SERIAL_ENV, "1")
-        assert not render.can_fork()
+        mp.setenv(parallel.SERIAL_ENV, "1")
+        assert not parallel.can_fork()
         return render.render_pngs(_figure, names)
 
 
-@pytest.mark.skipif(not render.can_fork(), reason="forking is used only on Linux with more than one core")
+@pytest.mark.skipif(not parallel.can_fork(), reason="forking is used only on Linux with more than one core")
 def test_forked_figures_equal_the_serial_ones_in_order() -> None:
     names = ["a.png", "bb.png", "ccc.png", "dddd.png", "e.png"]
     forked = render.render_pngs(_figure, names)
@@ -39,7 +40,7 @@ def test_forked_figures_equal_the_serial_ones_in_order() -> None:
     assert all(png.startswith(b"\x89PNG") for png in forked.values())
 
 
-@pytest.mark.skipif(not render.can_fork(), reason="forking is used only on Linux with more than one core")
+@pytest.mark.skipif(not parallel.can_fork(), reason="forking is used only on Linux with more than one core")
 def test_a_failing_child_share_is_drawn_here() -> None:
     drawn_here = []
 
@@ -59,7 +60,7 @@ def test_a_threaded_caller_draws_everything_itself() -> None:
     worker = threading.Thread(target=stop.wait)
     worker.start()
     try:
-        assert not render.can_fork()
+        assert not parallel.can_fork()
         pids = []
 
         def draw(name: str) -> plt.Figure:

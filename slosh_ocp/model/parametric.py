@@ -37,6 +37,7 @@ from numpy.polynomial import chebyshev as cheb
 
 from ..cache import entry_path, key_digest, load_arrays, save_arrays, source_digest, unreadable
 from ..errors import ConfigError, ModelError
+from ..parallel import fork_map
 from ..physics.body import skew
 from ..physics.coupling import FAMILIES, TankBlocks
 from ..physics.spectral import BasisSizes
@@ -218,18 +219,25 @@ def interpolate(build: Callable[[float, float], np.ndarray], fill_m: tuple[float
     boxes = tuple((float(np.log(lo)), float(np.log(hi))) for lo, hi in (fill_m, g_m_s2))
     cache: dict[tuple[float, float], np.ndarray] = {}
 
-    def direct(h: float, g: float) -> np.ndarray:
-        key = (float(h), float(g))
-        if key not in cache:
-            cache[key] = np.asarray(build(*key), float)
-        return cache[key]
+    def direct(points: list[tuple[float, float]]) -> list[np.ndarray]:
+        """build at each (h, g), the new ones over the cores (:func:`slosh_ocp.parallel.fork_map`),
+        a task per g: the builds at one g share its meniscus solutions (cached in the process)."""
+        keys = [(float(h), float(g)) for h, g in points]
+        columns: dict[float, list[tuple[float, float]]] = {}
+        for key in dict.fromkeys(k for k in keys if k not in cache):
+            columns.setdefault(key[1], []).append(key)
+        done = fork_map(lambda column: [np.asarray(build(*key), float) for key in column], list(columns.values()))
+        for column, values in zip(columns.values(), done):
+            cache.update(zip(column, values))
+        return [cache[k] for k in keys]
 
     def grid(n: list[int]) -> np.ndarray:
         h_nodes, u_nodes = (0.5 * (lo + hi) + 0.5 * (hi - lo) * lobatto(k) for (lo, hi), k in zip(boxes, n))
-        return np.moveaxis(np.array([[direct(np.exp(v), np.exp(u)) for u in u_nodes] for v in h_nodes]), -1, 0)
+        values = direct([(np.exp(v), np.exp(u)) for v in h_nodes for u in u_nodes])
+        return np.moveaxis(np.array(values).reshape(len(h_nodes), len(u_nodes), -1), -1, 0)
 
     checks = check_points(fill_m, g_m_s2)
-    truth = np.array([direct(h, g) for h, g in checks])
+    truth = np.array(direct(checks))
     scale = np.maximum(np.abs(truth).max(axis=0), 1e-300)
     n = [1 if lo == hi else FIRST_NODES[axis] for (lo, hi), axis in zip(boxes, ("fill", "g"))]
     last_error, last_axis = np.inf, None

@@ -7,28 +7,17 @@ while this process draws the rest, and leaves with ``os._exit`` (no atexit handl
 flush of this process's buffers). A child that fails is not trusted: its share is drawn again here,
 so an error surfaces with its traceback in this process.
 
-Forking is used only where it is safe and useful: Linux, more than one core, and a caller with a
-single thread (a forked copy of a multi-threaded process may inherit a lock held by another
-thread; sweeps on Dask workers therefore draw in their own thread).
+Forking is used only where :func:`slosh_ocp.parallel.can_fork` says it is safe and useful (Linux,
+more than one core, a single-threaded caller: sweeps on Dask workers draw in their own thread).
 """
 from __future__ import annotations
 
 import os
 import pickle
-import sys
-import threading
 from typing import Any, Callable, Sequence
 
+from ..parallel import can_fork
 from . import files
-
-#: Opt out of the forked child (any value but "" or "0"): every figure is drawn in this process.
-SERIAL_ENV = "SLOSH_OCP_SERIAL_FIGURES"
-
-
-def can_fork() -> bool:
-    """Whether figures may be split with a forked child (see the module's docstring)."""
-    return (sys.platform.startswith("linux") and hasattr(os, "fork") and (os.cpu_count() or 1) > 1
-            and threading.active_count() == 1 and os.environ.get(SERIAL_ENV, "") in ("", "0"))
 
 
 def _pngs(draw: Callable[[str], Any], names: Sequence[str], crop: bool) -> dict[str, bytes]:
