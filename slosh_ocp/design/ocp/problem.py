@@ -31,12 +31,14 @@ MAX_INTERVALS = 5000
 #: Weight of the control effort in the minimum-time objective (regularises bang-bang arcs).
 MIN_TIME_EFFORT_WEIGHT = 1e-4
 #: Gramian eigenvalues (energy coordinates) below this fraction of the largest count as unreachable:
-#: the input energy that cancels a unit of slosh energy in such a mode is above 1e8 times that of
-#: the strongest, and demanding it at rest makes the end conditions nearly dependent. The slew of
-#: the unequal-fill two-tank vehicle (paper_two_tanks_h06, three torques) reaches modes at 1.4e-5,
-#: then 9.5e-10 and 5.2e-10 of the strongest: at 1e-10 they were demanded and IPOPT took 17
-#: iterations to an "acceptable" end; at 1e-8, 4 iterations (the re-simulation reports what is left).
-REACH_RCOND = 1e-8
+#: the input energy that cancels a unit of slosh energy in such a mode is above 1e9 times that of
+#: the strongest, and demanding it at rest makes the end conditions nearly dependent. Measured
+#: (fixed-time default maneuvers, CVODES residual wave): the slew of paper_two_tanks_h06 (three
+#: torques) reaches 42 modes down to 1.4e-5, then two at 9.5e-10 and 5.2e-10: with them demanded
+#: (1e-10) IPOPT took 17 iterations to an "acceptable" end, without (1e-9) 4, wave 8.5e-9 m. The dv
+#: of paper_layout_four_square reaches 10 modes down to 3e-5 and 10 more from 2e-8 to 6e-10: at
+#: 1e-10 4 iterations, 8.2e-7 m; 1e-9 5, 8.5e-7 m; 1e-8 6, 1.7e-6 m (the weak modes are worth keeping).
+REACH_RCOND = 1e-9
 #: A product of inertia (liquid frozen) below this fraction of the slew axis's moment of inertia
 #: counts as zero (a layout symmetric about the slew axis's planes gives exactly zero).
 COUPLING_TOL = 1e-9
