@@ -1,55 +1,118 @@
 """Work split over the cores by fork: the same results in the same order as in one process; a
-failing or dying worker's work is done again here; the parametric series built over the cores is
-bit for bit the serial one."""
+failing or dying worker's work is done again here; the parametric series and the figures built
+over the cores are bit for bit the serial ones. The forked paths run in a fresh process: a test
+process may hold threads left by earlier tests (Dask), and then nothing forks, by design."""
 from __future__ import annotations
 
 import os
+import pathlib
+import subprocess
+import sys
+import textwrap
+import threading
 
 import pytest
-from test_cache import G, assert_identical, one_tank
 
-from slosh_ocp import cache, parallel
-from slosh_ocp.model import parametric
+from slosh_ocp import parallel
 
-PARENT = os.getpid()
-forks = pytest.mark.skipif(not parallel.can_fork(), reason="fork is used only on Linux with more than one core, "
-                           "from a single-threaded process")
+TESTS = pathlib.Path(__file__).resolve().parent
+linux = pytest.mark.skipif(not sys.platform.startswith("linux") or parallel.cores() < 2,
+                           reason="fork is used only on Linux with more than one core")
 
 
-@forks
-def test_fork_map_keeps_the_order_and_runs_in_other_processes() -> None:
-    out = parallel.fork_map(lambda k: (k * k, os.getpid()), range(7))
-    assert [v for v, _ in out] == [k * k for k in range(7)]
-    assert any(pid != PARENT for _, pid in out)
+def fresh(code: str, tmp_path) -> None:
+    """``code`` in a new single-threaded Python process (the tests folder importable); it must print ok."""
+    env = dict(os.environ, SLOSH_OCP_CACHE=str(tmp_path / "cache"), MPLBACKEND="Agg")
+    env.pop(parallel.SERIAL_ENV, None)
+    done = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(TESTS)!r})\n"
+                           + textwrap.dedent(code)], capture_output=True, text=True, env=env, timeout=600)
+    assert done.returncode == 0 and done.stdout.strip().endswith("ok"), done.stderr[-2000:]
 
 
-@forks
-@pytest.mark.parametrize("failure", ["raises", "dies"])
-def test_a_failed_worker_is_done_again_here(failure) -> None:
-    def task(k: int) -> tuple[int, int]:
-        if os.getpid() != PARENT:
-            if failure == "raises":
-                raise RuntimeError("a worker fails")
-            os._exit(3)
-        return k + 1, os.getpid()
+@linux
+def test_fork_map_keeps_the_order_runs_elsewhere_and_redoes_failed_work_here(tmp_path) -> None:
+    fresh("""
+        import os
+        from slosh_ocp import parallel
+        assert parallel.can_fork()
+        parent = os.getpid()
+        out = parallel.fork_map(lambda k: (k * k, os.getpid()), range(7))
+        assert [v for v, _ in out] == [k * k for k in range(7)] and any(pid != parent for _, pid in out)
+        for failure in ("raises", "dies"):
+            def task(k):
+                if os.getpid() != parent:
+                    if failure == "raises":
+                        raise RuntimeError("a worker fails")
+                    os._exit(3)
+                return k + 1, os.getpid()
+            assert parallel.fork_map(task, range(4)) == [(k + 1, parent) for k in range(4)], failure
+        print("ok")
+    """, tmp_path)
 
-    assert parallel.fork_map(task, range(4)) == [(k + 1, PARENT) for k in range(4)]
+
+@linux
+def test_the_series_over_the_cores_is_the_serial_one(tmp_path) -> None:
+    """One tank over a fill range and a g box (a build task per g): forked and serial builds agree bit for bit."""
+    fresh("""
+        import os
+        from slosh_ocp import parallel
+        from slosh_ocp.model import parametric
+        from test_cache import G, assert_identical, one_tank
+        box, cfg, built = (0.9 * G, 1.1 * G), one_tank(), {}
+        for mode in ("0", "1"):
+            os.environ[parallel.SERIAL_ENV] = mode
+            assert parallel.can_fork() == (mode == "0")
+            os.environ["SLOSH_OCP_CACHE"] += mode
+            parametric._SERIES.clear()
+            built[mode] = parametric.tank_series(cfg, 0, box)
+        assert built["0"].nodes[1] > 1
+        assert_identical(built["0"], built["1"])
+        print("ok")
+    """, tmp_path)
 
 
-def test_serial_when_asked(monkeypatch) -> None:
+@linux
+def test_forked_figures_equal_the_serial_ones_and_a_failing_child_is_redrawn(tmp_path) -> None:
+    fresh("""
+        import os
+        import matplotlib.pyplot as plt
+        from slosh_ocp import parallel
+        from slosh_ocp.output import render
+        parent, drawn = os.getpid(), []
+        def figure(name):
+            drawn.append((name, os.getpid() == parent))
+            fig, ax = plt.subplots(figsize=(3, 2))
+            ax.plot([0, 1, 2], [0, len(name), 1]); ax.set_title(name)
+            return fig
+        names = ["a.png", "bb.png", "ccc.png", "dddd.png", "e.png"]
+        forked = render.render_pngs(figure, names)
+        assert [n for n, here in drawn] == ["bb.png", "dddd.png"]  # this process drew every second one
+        assert list(forked) == names and all(p.startswith(b"\\x89PNG") for p in forked.values())
+        def flaky(name):
+            if os.getpid() != parent:
+                raise RuntimeError("the child fails")
+            return figure(name)
+        drawn.clear()
+        again = render.render_pngs(flaky, names[:3])
+        assert sorted(n for n, _ in drawn) == names[:3]  # the child's share drawn again here
+        os.environ[parallel.SERIAL_ENV] = "1"
+        assert render.render_pngs(figure, names) == forked and again == {n: forked[n] for n in names[:3]}
+        print("ok")
+    """, tmp_path)
+
+
+def test_serial_when_asked_or_threaded(monkeypatch) -> None:
+    parent = os.getpid()
     monkeypatch.setenv(parallel.SERIAL_ENV, "1")
     assert not parallel.can_fork()
-    assert parallel.fork_map(lambda k: os.getpid(), range(3)) == [PARENT] * 3
-
-
-@forks
-def test_the_series_over_the_cores_is_the_serial_one(tmp_path, monkeypatch) -> None:
-    """One tank over a fill range and a g box (a build task per g): forked and serial builds agree bit for bit."""
-    box, cfg, built = (0.9 * G, 1.1 * G), one_tank(), {}
-    for mode in ("0", "1"):
-        monkeypatch.setenv(cache.CACHE_ENV, str(tmp_path / mode))
-        monkeypatch.setenv(parallel.SERIAL_ENV, mode)
-        monkeypatch.setattr(parametric, "_SERIES", {})
-        built[mode] = parametric.tank_series(cfg, 0, box)
-    assert built["0"].nodes[1] > 1  # g is an axis of the series: several tasks
-    assert_identical(built["0"], built["1"])
+    assert parallel.fork_map(lambda k: os.getpid(), range(3)) == [parent] * 3
+    monkeypatch.delenv(parallel.SERIAL_ENV)
+    stop = threading.Event()
+    worker = threading.Thread(target=stop.wait)
+    worker.start()
+    try:
+        assert not parallel.can_fork()
+        assert parallel.fork_map(lambda k: os.getpid(), range(3)) == [parent] * 3
+    finally:
+        stop.set()
+        worker.join()
