@@ -48,9 +48,16 @@ def test_hostile_texts_compile_strictly_and_come_back_unchanged(tmp_path):
 
 @needs_cc
 @settings(max_examples=3, deadline=None)
-@given(texts=st.lists(st.text(st.characters(blacklist_characters="\0"), max_size=40), min_size=30, max_size=30))
+@given(texts=st.lists(st.text(st.characters(blacklist_characters="\0", blacklist_categories=("Cs",)), max_size=40),
+                      min_size=30, max_size=30))
 def test_any_text_compiles_strictly_and_comes_back_unchanged(tmp_path_factory, texts):
     assert _round_trip(texts, tmp_path_factory.mktemp("texts")) == [t.encode() for t in texts]
+
+
+def test_a_lone_surrogate_is_refused():
+    """Text with no UTF-8 bytes (a lone surrogate, U+D800..U+DFFF) cannot become a literal of its bytes."""
+    with pytest.raises(ValueError, match="lone surrogate"):
+        c_string("t1\ud800")
 
 
 def test_literals_and_comments_are_plain_ascii_without_terminators():

@@ -20,8 +20,13 @@ _PLAIN = frozenset((string.ascii_letters + string.digits + " _.,:;+=/()<>#@!~^&|
 
 def c_string(text: str) -> str:
     """``text`` as a C string literal (with its quotes) of the same bytes; ValueError for a NUL
-    byte (a C string cannot hold it) or a text beyond :data:`C99_STRING_LIMIT` bytes."""
-    data = text.encode("utf-8")
+    byte (a C string cannot hold it), a lone surrogate (no UTF-8 bytes) or a text beyond
+    :data:`C99_STRING_LIMIT` bytes."""
+    try:
+        data = text.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        raise ValueError(f"a C string literal holds UTF-8 text; {text[exc.start]!r} (a lone surrogate) has no "
+                         "UTF-8 bytes") from None
     if b"\0" in data:
         raise ValueError("a C string literal cannot hold a NUL character")
     if len(data) > C99_STRING_LIMIT:
