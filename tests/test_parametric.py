@@ -228,3 +228,12 @@ def test_thrust_in_newtons_flat_surfaces():
 @pytest.mark.slow
 def test_thrust_in_newtons_young_laplace():
     _thrust_check("young-laplace", [0.65, 0.7], [130.0, 140.0])
+
+
+def test_the_check_points_are_scipys_halton_set():
+    from scipy.stats import qmc
+
+    from slosh_ocp.model.parametric import CHECKS, halton
+
+    expected = qmc.Halton(d=2, scramble=False).random(CHECKS + 1)[1:]
+    np.testing.assert_allclose(np.column_stack([halton(CHECKS, 2), halton(CHECKS, 3)]), expected, rtol=0, atol=1e-15)

@@ -196,11 +196,25 @@ def _fit(values: np.ndarray) -> np.ndarray:
 CHECKS = 16
 
 
-def check_points(fill_m: tuple[float, float], g_m_s2: tuple[float, float]) -> list[tuple[float, float]]:
-    """:data:`CHECKS` quasi-random points (h m, g m/s^2) of the box, away from the Lobatto nodes."""
-    from scipy.stats import qmc
+def halton(count: int, base: int) -> np.ndarray:
+    """The first ``count`` points after 0 of the van der Corput sequence in ``base`` (the radical
+    inverse of 1, 2, ...): one coordinate of the unscrambled Halton set. Written out because
+    ``scipy.stats.qmc`` costs 2 s to import for 16 points (it equals ``qmc.Halton(d, scramble=False)``,
+    tests/test_parametric.py)."""
+    out = np.zeros(count)
+    for k in range(count):
+        n, scale = k + 1, 1.0
+        while n:
+            n, digit = divmod(n, base)
+            scale /= base
+            out[k] += digit * scale
+    return out
 
-    unit = qmc.Halton(d=2, scramble=False).random(CHECKS + 1)[1:]
+
+def check_points(fill_m: tuple[float, float], g_m_s2: tuple[float, float]) -> list[tuple[float, float]]:
+    """:data:`CHECKS` quasi-random points (h m, g m/s^2) of the box, away from the Lobatto nodes:
+    the Halton set in bases 2 and 3."""
+    unit = np.column_stack([halton(CHECKS, 2), halton(CHECKS, 3)])
     log_g = np.log(g_m_s2)
     return [(fill_m[0] + u * (fill_m[1] - fill_m[0]), float(np.exp(log_g[0] + v * (log_g[1] - log_g[0]))))
             for u, v in unit]
