@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..model.spacecraft import Spacecraft
+from ..sim.compiled import short_run_engine
 from ..sim.drivers import Driver
 from ..sim.simulate import Trajectory, check_samples, simulate_cvodes
 
@@ -72,7 +73,7 @@ def verify(sc: Spacecraft, driver: Driver, dt: float = 0.05, coast: float | None
     check_samples(sc, steps + 2, "verify", "driver end time", end,
                   f"the re-simulation covers the driver and a {coast:.4g} s coast every {dt:g} s; shorten the driver")
     times = np.unique(np.concatenate([dt * np.arange(steps + 1), [end]]))
-    traj = simulate_cvodes(sc, driver, times, p=p)
+    traj = simulate_cvodes(sc, driver, times, p=p, engine=short_run_engine())
     after = times >= end
     waves = [k for k, name in enumerate(traj.output_names) if name.startswith("wave_")]
     residual = float(np.abs(traj.y[np.ix_(after, waves)]).max())

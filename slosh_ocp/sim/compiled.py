@@ -55,6 +55,15 @@ def default_engine() -> str:
     return check_engine(os.environ.get(ENGINE_ENV, "compiled"), ENGINE_ENV)
 
 
+def short_run_engine() -> str:
+    """The engine of a short internal simulation (a maneuver's initial guess, its CVODES
+    re-simulation's outputs): ``$SLOSH_OCP_ENGINE`` when set, else the virtual machine. These runs
+    take a few thousand steps or samples, well under a second in the virtual machine, where a
+    model's first compile costs seconds: `ocp` on the four-tank layout took 33.0 s into an empty
+    cache against 24.7 s cached, the difference its three libraries."""
+    return check_engine(os.environ.get(ENGINE_ENV, "vm"), ENGINE_ENV)
+
+
 def resolve_engine(engine: str | None) -> str:
     """``engine`` checked, or :func:`default_engine` when it is None."""
     return default_engine() if engine is None else check_engine(engine)

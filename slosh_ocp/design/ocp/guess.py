@@ -9,6 +9,7 @@ import scipy.linalg
 
 from ...model.names import potential_indices, wave_indices
 from ...model.spacecraft import Spacecraft
+from ...sim.compiled import short_run_engine
 from ...sim.drivers import Driver, combine, step
 from ...sim.simulate import simulate_rk4
 from ..collocation import ACCEL_STATES, Idle, Scales
@@ -77,7 +78,7 @@ def minimum_energy_driver(sc: Spacecraft, man: Maneuver, tf: float, intervals: i
         guess = driver(target)
         if guess is None:
             return None
-        end = simulate_rk4(sc, guess, tf, tf / (2 * intervals)).x[-1]
+        end = simulate_rk4(sc, guess, tf, tf / (2 * intervals), engine=short_run_engine()).x[-1]
         target -= np.array(end_map(end)).ravel() - d
     return driver(target)
 
@@ -122,7 +123,7 @@ def initial_point(sc: Spacecraft, man: Maneuver, guess: Driver, tf: float,
     """The guess simulated (RK4) at the 2K + 1 collocation points of [0, tf], scaled; the scales
     taken from it (states and accelerations by their group-floored magnitudes, the input by its
     bound); and the states and accelerations it leaves at zero by symmetry."""
-    traj = simulate_rk4(sc, guess, tf, tf / (2 * K))
+    traj = simulate_rk4(sc, guess, tf, tf / (2 * K), engine=short_run_engine())
     u_points = traj.u  # from the right at each point, the last from the left (before the drop at tf)
     accel = np.array(sc.dynamics.map(traj.t.size)(traj.x.T, u_points.T, sc.nominal_parameters)).T[:, ACCEL_STATES]
     groups, accel_groups = _state_groups(sc), [[0, 1, 2], [3, 4, 5]]
