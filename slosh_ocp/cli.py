@@ -18,6 +18,7 @@ import sys
 import traceback
 from typing import Any
 
+from .checks import notice
 from .errors import FieldError, SloshError
 from .output.exports import LINEAR_FORMATS, TIMESERIES_FORMATS
 from .version import __version__
@@ -850,7 +851,7 @@ def _run_ocp(args: argparse.Namespace) -> int:
         finally:
             bar.close()
     if result.inputs_reason:  # the problem solved is not the one typed: say so whatever the verbosity
-        print(f"slosh-ocp: note: {result.inputs_reason}", file=sys.stderr)
+        notice(result.inputs_reason)
     return _finish_maneuver(args, sc, result.driver, _document(args, sc, ocp_document(sc, man, result)),
                             f"{sc.config.name}: optimal {args.maneuver}")
 

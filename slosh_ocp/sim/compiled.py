@@ -50,9 +50,9 @@ def compiler() -> str | None:
     return shutil.which(os.environ.get("CC", "cc"))
 
 
-def default_engine() -> str:
-    """``$SLOSH_OCP_ENGINE`` when set (checked), else ``compiled``."""
-    return check_engine(os.environ.get(ENGINE_ENV, "compiled"), ENGINE_ENV)
+def default_engine(unset: str = "compiled") -> str:
+    """``$SLOSH_OCP_ENGINE`` when set (checked), else ``unset``."""
+    return check_engine(os.environ.get(ENGINE_ENV, unset), ENGINE_ENV)
 
 
 def short_run_engine() -> str:
@@ -60,8 +60,8 @@ def short_run_engine() -> str:
     re-simulation's outputs): ``$SLOSH_OCP_ENGINE`` when set, else the virtual machine. These runs
     take a few thousand steps or samples, well under a second in the virtual machine, where a
     model's first compile costs seconds: `ocp` on the four-tank layout took 33.0 s into an empty
-    cache against 24.7 s cached, the difference its three libraries."""
-    return check_engine(os.environ.get(ENGINE_ENV, "vm"), ENGINE_ENV)
+    cache against 23.0 s with the virtual machine, the difference its three libraries."""
+    return default_engine("vm")
 
 
 def resolve_engine(engine: str | None) -> str:

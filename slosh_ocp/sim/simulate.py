@@ -485,13 +485,15 @@ def _cvodes_stretch(sc: Spacecraft, knots: np.ndarray, values: np.ndarray, grid:
     """An integrator from ``knots[0]`` over the output times ``grid`` (s) under the continuous
     piecewise-linear input through ``values`` (len(knots), 6) at ``knots`` (s): the input is part of
     the right-hand side (``pw_lin`` of t), so CVODES runs through the knots without a restart (the
-    input's kinks are continuous in u; its error control takes them)."""
+    input's kinks are continuous in u; its error control takes them, at :data:`KINK_TOLERANCE` of
+    ``tol`` when there are knots inside)."""
     x, t = ca.SX.sym("x", sc.nx), ca.SX.sym("t")
     pp = ca.SX.sym("p", len(sc.parameter_names))
     u = [ca.pw_lin(t, ca.DM(knots), ca.DM(values[:, c])) if np.ptp(values[:, c]) > 0 else float(values[0, c])
          for c in range(6)]
     dae = {"x": x, "t": t, "p": pp, "ode": sc.dynamics(x, ca.vertcat(*u), pp)}
-    return ca.integrator("slosh_cvodes_stretch", "cvodes", dae, float(knots[0]), grid, cvodes_options(tol))
+    kinked = tol * KINK_TOLERANCE if knots.size > 2 else tol
+    return ca.integrator("slosh_cvodes_stretch", "cvodes", dae, float(knots[0]), grid, cvodes_options(kinked))
 
 
 def _cvodes_call(integ: ca.Function, state: np.ndarray, params: np.ndarray, t0: float, t1: float,
@@ -548,8 +550,7 @@ def simulate_cvodes(
         if inner.size or grid.size > GRID_PIECE:
             at = np.concatenate([[a], inner, [b]])
             values = np.vstack([driver.at(a, "right"), driver.at(inner), driver.at(b, "left")])
-            sol = _cvodes_call(_cvodes_stretch(sc, at, values, grid, tol * (KINK_TOLERANCE if inner.size else 1.0)),
-                               state, p, a, b, tol)
+            sol = _cvodes_call(_cvodes_stretch(sc, at, values, grid, tol), state, p, a, b, tol)
         else:
             ua, ub = driver.at(a, "right"), driver.at(b, "left")
             slope = (ub - ua) / (b - a)

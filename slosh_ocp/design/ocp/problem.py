@@ -196,7 +196,7 @@ def first_mode(sc: Spacecraft) -> float:
 def axis_inertia(sc: Spacecraft, axis: str) -> float:
     """Moment of inertia about a body axis through o, liquid frozen (kg m^2)."""
     k = AXES[axis]
-    return float(np.asarray(sc.config.inertia_kg_m2)[k, k]) + float(sc.liquid_frozen[3 + k, 3 + k])
+    return float(frozen_inertia(sc)[k, k])
 
 
 def frozen_inertia(sc: Spacecraft) -> np.ndarray:
